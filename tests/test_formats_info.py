@@ -9,7 +9,7 @@ import pytest
 
 from .conftest import CORPUS
 from mocapterm import io
-from mocapterm.errors import MocaptermError, MocaptermWarning
+from mocapterm.errors import FormatError, MocaptermError, MocaptermWarning
 from mocapterm.library.scanner import motion_extensions
 from mocapterm.testing import check_info
 
@@ -51,3 +51,39 @@ def test_read_info_agrees_with_a_full_read(fmt, path):
     if not _loads(fmt, path):
         pytest.skip("a full read rejects this file (the scan records its error)")
     check_info(io.format_named(fmt), path)
+
+
+ACL_CLIP = b"""version = 5
+clip = { name = "t" num_samples = 3 sample_rate = 30 }
+bones = [
+  { name = "root" parent = "" vertex_distance = 3.0 }
+  { name = "arm" parent = "root" bind_translation = [ 0, 10, 0 ] }
+]
+tracks = [
+  { name = "root"
+    rotations = [ [ 0, 0, 0, 1 ] [ 0, 0, 0, 1 ] [ 0, 0, 0, 1 ] ]
+    translations = [ [ 0, 0, 0 ] [ 0, 1, 0 ] [ 0, 2, 0 ] ] }
+  { name = "arm"
+    translations = [ [ 0, 10, 0 ] [ 0, 10.0, 0 ] [ 0, 1e1, 0 ] ] }
+]
+"""
+
+
+def test_acl_read_info_reads_rows_only_where_needed(tmp_path):
+    """The arm's rows differ as text but not as numbers: no position channel, as a full read."""
+    path = tmp_path / "t.acl.sjson"
+    path.write_bytes(ACL_CLIP)
+    check_info(io.format_named("acl-sjson"), path)
+    assert io.info(path).channels == 6 + 3
+
+
+@pytest.mark.parametrize("old,new,expected", [
+    (b"[ 0, 1, 0 ] [ 0, 2, 0 ] ]", b"[ 0, 2, 0 ] ]", "has 2 samples"),
+    (b"[ [ 0, 10, 0 ]", b"[ [ 0, 10 ]", "expected 3 values"),
+])
+def test_acl_read_info_rejects_what_it_can_see(tmp_path, old, new, expected):
+    path = tmp_path / "t.acl.sjson"
+    path.write_bytes(ACL_CLIP.replace(old, new))
+    with pytest.raises(FormatError, match=expected) as info:
+        io.info(path)
+    assert info.value.line is not None

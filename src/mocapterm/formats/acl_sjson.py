@@ -23,7 +23,7 @@ import warnings
 import numpy as np
 
 from ..core import units as _units
-from ..core.motion import Motion
+from ..core.motion import Motion, default_channels
 from ..core.skeleton import Skeleton
 from ..errors import FormatError, MocaptermWarning
 from ..info import ClipInfo
@@ -203,6 +203,12 @@ def _skeleton(names, parents, vdist, bind, offsets) -> Skeleton:
     return Skeleton(names, parents, offsets, units="cm", up_axis="y", meta=meta)
 
 
+def _warn_additive(clip: sjson.SObject, path) -> None:
+    if clip.get("additive_format", "none") not in ("none", "None"):
+        warnings.warn(f"{path}: additive ACL clip ({clip['additive_format']}): read as plain local "
+                      "transforms", MocaptermWarning, stacklevel=3)
+
+
 def read_acl(path) -> Motion:
     with open(path, "rb") as f:
         raw = f.read()
@@ -214,17 +220,80 @@ def read_acl(path) -> Motion:
     for key in ("error_threshold", "additive_format", "additive_base_name"):
         if key in clip:
             meta[f"acl_{key}"] = clip[key]
-    if clip.get("additive_format", "none") not in ("none", "None"):
-        warnings.warn(f"{path}: additive ACL clip ({clip['additive_format']}): read as plain local "
-                      "transforms", MocaptermWarning, stacklevel=2)
+    _warn_additive(clip, path)
     return Motion(sk, rate, rot, trans, scales=scales, name=name, meta=meta)
 
 
 def read_acl_info(path) -> ClipInfo:
-    """What a full read gives: the rest pose (the first frame's translations, hence the
-    height) and the channel layout (which translations are animated) come from the samples,
-    and parsing them is most of the work anyway."""
-    return ClipInfo.of(read_acl(path), "acl-sjson", path)
+    """What a full read reports, without reading the samples: the tracks are located by byte
+    scans (their row counts checked); only the first translation of each bone (the rest pose,
+    hence the height) is read, and a bone's translations are read in full only where their
+    rows differ as text (is it animated: a position channel)."""
+    with open(path, "rb") as f:
+        raw = f.read()
+    doc = sjson.parse(raw, path, lazy_rows=True)
+    _version, clip, n, rate = _header(doc, path)
+    names, parents, vdist, bind = _bones(doc, path)
+    if n * len(names) > max(_MAX_UNBACKED_ELEMENTS, 16 * len(raw)):
+        raise _fail(path, f"num_samples = {n} for {len(names)} bones is more than the file's "
+                          f"{len(raw)} bytes can hold", clip.line_of("num_samples"))
+    _warn_additive(clip, path)
+    offsets, moving = _translation_summary(doc, {nm: i for i, nm in enumerate(names)}, n, path)
+    moving[parents < 0] = True
+    sk = _skeleton(names, parents, vdist, bind, offsets)
+    channels = sum(len(c) for c in default_channels(len(names), moving))
+    return ClipInfo("acl-sjson", "skeleton", n, rate, sk.units, sk.rest_height(), sk.up_axis,
+                    os.fspath(path), len(raw), sk.n_joints, list(sk.names), channels,
+                    sk.signature())
+
+
+def _translation_summary(doc: sjson.SObject, index: dict[str, int], n: int, path):
+    """(first-sample translations [J, 3], animated-translation flags [J]) of the tracks,
+    checking each track's sample count and width as _tracks does."""
+    offsets, moving = np.zeros((len(index), 3)), np.zeros(len(index), bool)
+    tracks = doc.get("tracks", [])
+    if not isinstance(tracks, list) or isinstance(tracks, sjson.NumberRows):
+        raise _fail(path, "expected 'tracks = [ ... ]' (an array of track objects)", doc.line_of("tracks"))
+    for t in tracks:
+        if not isinstance(t, sjson.SObject):
+            raise _fail(path, "expected a track object { name = ... }", getattr(t, "line", doc.line_of("tracks")))
+        name = t.get("name")
+        if name not in index:
+            raise _fail(path, f"track {name!r} names no bone", t.line_of("name"))
+        for key, width in _TRACKS:
+            if key not in t:
+                continue
+            what, v = f"the {key} of {name!r}", t[key]
+            if not isinstance(v, sjson.RowsText):       # binary exact (hex), or a bad block
+                values = _rows(v, width, n, what, path, t.line_of(key))
+                first, varies = (values[0] if n else None), bool(n and np.ptp(values, axis=0).max() > 0)
+            else:
+                first, varies = _lazy_rows(v, width, n, what, path, key == "translations")
+            if key == "translations" and n:
+                offsets[index[name]] = first
+                moving[index[name]] = varies
+    return offsets, moving
+
+
+def _lazy_rows(v: sjson.RowsText, width: int, n: int, what: str, path, translations: bool):
+    """(first row, rows differ) of a located block, its count checked; the first rows are
+    read for translations, all of them only where the text differs but those do not."""
+    if len(v) != n:
+        raise _fail(path, f"{what} has {len(v)} samples, the clip declares num_samples = {n}", v.line)
+    if not n or not translations:
+        return None, False
+    head = v.head(2)
+    if any(len(row) != width for row in head):
+        raise _fail(path, f"expected {width} values a sample in {what}", v.line)
+    head = np.array(head, dtype=np.float64)
+    if not np.all(np.isfinite(head)):
+        raise _fail(path, f"sample 0 or 1 of {what} is not a finite number", v.line)
+    if len(head) > 1 and np.any(head[1] != head[0]):
+        return head[0], True
+    if v.all_same():
+        return head[0], False
+    values = _rows(sjson.NumberRows(v.values(), v.line), width, n, what, path, v.line)
+    return head[0], bool(np.ptp(values, axis=0).max() > 0)
 
 
 def _stem(path) -> str:

@@ -7,7 +7,9 @@ false, enum names), ``{ objects }`` and ``[ arrays ]``.
 Arrays of number arrays (the sample tracks, the bulk of a clip) are not tokenized in Python:
 the regex engine finds the whole block and ``textnum.parse_floats`` reads its numbers in one
 call, giving a :class:`NumberRows` matrix. Every object remembers the line of each key so
-callers can point at the line of a bad value.
+callers can point at the line of a bad value. With ``lazy_rows`` (a metadata path) such
+blocks are only located (:class:`RowsText`: where, how many rows) by byte searches, and
+lines are counted only when asked for.
 """
 
 from __future__ import annotations
@@ -30,26 +32,56 @@ _STRING = re.compile(rb'"((?:[^"\\\n]|\\.)*)"')
 # A block of plain number arrays: [ [1, 2] [3, 4] ... ] with nothing else inside.
 _NUMBER_ROWS = re.compile(rb"\[[\s,]*+(?:\[[-+0-9.eE,\s]*+\][\s,]*+)++\]")
 _ROW = re.compile(rb"\[([^\[\]]*)\]")
+_FLAT_NUMBERS = re.compile(rb"\[([-+0-9.eE,\s]*)\]")   # [ 1, 2, 3 ]: the bind pose vectors
+_FIRST_ROW = re.compile(rb"\[[\s,]*+\[[-+0-9.eE,\s]*+\]")
+_AFTER_ROWS = (b"}", b":", b'"', b"{")      # besides "=": what a block of numbers ends before
+
+
+class _Lines:
+    """Offset -> line, counted when asked (a lazy parse records offsets, not lines)."""
+
+    def __init__(self, text: bytes):
+        self.text = text
+        self._counted = (0, 1)      # (offset, line there): asked in order, counted once
+
+    def __call__(self, offset: int) -> int:
+        at, line = self._counted
+        if offset < at:
+            at, line = 0, 1
+        line += self.text.count(b"\n", at, offset)
+        self._counted = (offset, line)
+        return line
 
 
 class SObject(dict):
     """A parsed ``{ ... }``: a dict that also knows the line of each key (``line_of``)."""
 
-    def __init__(self, line: int):
+    def __init__(self, line: int, lines: _Lines | None = None):
         super().__init__()
-        self.line = line
-        self.lines: dict[str, int] = {}
+        self._at, self._to_line = line, lines
+        self.lines: dict[str, int] = {}     # key -> line (offset in a lazy parse)
+
+    @property
+    def line(self) -> int:
+        return self._to_line(self._at) if self._to_line else self._at
 
     def line_of(self, key: str) -> int:
-        return self.lines.get(key, self.line)
+        at = self.lines.get(key)
+        if at is None:
+            return self.line
+        return self._to_line(at) if self._to_line else at
 
 
 class SArray(list):
     """A parsed ``[ ... ]`` with its line."""
 
-    def __init__(self, line: int):
+    def __init__(self, line: int, lines: _Lines | None = None):
         super().__init__()
-        self.line = line
+        self._at, self._to_line = line, lines
+
+    @property
+    def line(self) -> int:
+        return self._to_line(self._at) if self._to_line else self._at
 
 
 class NumberRows:
@@ -63,6 +95,58 @@ class NumberRows:
         return self.values.shape[0]
 
 
+class RowsText:
+    """A block of number arrays located, not parsed (``parse(..., lazy_rows=True)``): its
+    first row is checked to be numbers and its brackets to balance; ``len`` is its rows."""
+
+    def __init__(self, text: bytes, start: int, end: int, rows: int, at: int, lines: _Lines, path):
+        self.text, self.start, self.end, self.rows = text, start, end, rows
+        self._at, self._to_line, self.path = at, lines, path
+
+    @property
+    def line(self) -> int:
+        return self._to_line(self._at)
+
+    def __len__(self) -> int:
+        return self.rows
+
+    def head(self, n: int) -> list[list[float]]:
+        """The first n rows' numbers."""
+        out = []
+        for m in _ROW.finditer(self.text, self.start + 1, self.end):
+            try:
+                out.append([float(t) for t in m.group(1).replace(b",", b" ").split()])
+            except ValueError:
+                raise FormatError(self.path, "expected numbers in this array",
+                                  line=self._to_line(m.start())) from None
+            if len(out) == n:
+                break
+        return out
+
+    def all_same(self) -> bool:
+        """Every row is the same text (so the same numbers); False does not say they differ."""
+        t = self.text
+        first = t.index(b"[", self.start + 1)
+        first_end = t.index(b"]", first) + 1
+        second = t.find(b"[", first_end, self.end)
+        if second < 0:
+            return True
+        last_end = t.rindex(b"]", first, self.end - 1) + 1
+        return t[first:second] * (self.rows - 1) + t[first:first_end] == t[first:last_end]
+
+    def values(self) -> np.ndarray:
+        """The rows as a [rows, width] matrix (FormatError at a bad row)."""
+        p = _Parser(self.text, self.path)
+        m = _NUMBER_ROWS.match(self.text, self.start)
+        if not m or m.end() != self.end:
+            raise p.error("expected an array of number arrays", self.start)
+        return p.number_rows(m).values
+
+
+def _count(text: bytes, start: int, end: int, byte: int) -> int:
+    return int(np.count_nonzero(np.frombuffer(text, np.uint8, end - start, start) == byte))
+
+
 def strip_comments(text: bytes) -> bytes:
     """Blank out comments (strings kept), keeping every byte offset and line number."""
     def blank(m):
@@ -74,11 +158,18 @@ def strip_comments(text: bytes) -> bytes:
 
 
 class _Parser:
-    def __init__(self, text: bytes, path):
+    def __init__(self, text: bytes, path, lazy_rows: bool = False):
         self.text = text
         self.path = path
         self.pos = 0
         self._counted = (0, 1)      # (offset, line there): lines are counted forward only once
+        self.lazy_rows = lazy_rows
+        self.lines = _Lines(text) if lazy_rows else None
+
+    def mark(self, pos: int | None = None) -> int:
+        """What a parsed value records of where it is: its line, or in a lazy parse its offset."""
+        pos = self.pos if pos is None else pos
+        return pos if self.lazy_rows else self.line(pos)
 
     def line(self, pos: int | None = None) -> int:
         pos = self.pos if pos is None else pos
@@ -100,7 +191,7 @@ class _Parser:
         return repr(tok.decode("utf-8", "replace")) if tok else "the end of the file"
 
     def members(self, close: bytes | None, depth: int) -> SObject:
-        obj = SObject(self.line())
+        obj = SObject(self.mark(), self.lines)
         while True:
             self.skip()
             if self.pos >= len(self.text) or self.text[self.pos:self.pos + 1] == close:
@@ -112,7 +203,7 @@ class _Parser:
             if not m:
                 raise self.error(f"expected a key, found {self.found()}")
             key = m.group().strip(b'"').decode("utf-8", "replace")
-            obj.lines[key] = self.line()
+            obj.lines[key] = self.mark()
             self.pos = m.end()
             self.skip()
             if self.text[self.pos:self.pos + 1] not in (b"=", b":"):
@@ -148,10 +239,15 @@ class _Parser:
         raise self.error(f"expected a value, found {self.found()}")
 
     def array(self, depth: int):
+        rows = self.rows_text() if self.lazy_rows else None
+        if rows is not None:
+            return rows
         m = _NUMBER_ROWS.match(self.text, self.pos)
         if m:
             return self.number_rows(m)
-        arr = SArray(self.line())
+        arr = SArray(self.mark(), self.lines)
+        if self.flat_numbers(arr):
+            return arr
         self.pos += 1
         while True:
             self.skip()
@@ -161,6 +257,38 @@ class _Parser:
                 self.pos += 1
                 return arr
             arr.append(self.value(depth + 1))
+
+    def flat_numbers(self, arr: SArray) -> bool:
+        """Fill arr from a flat array of numbers at pos in one step (False: not one)."""
+        m = _FLAT_NUMBERS.match(self.text, self.pos)
+        if not m:
+            return False
+        try:
+            arr.extend(float(t) for t in m.group(1).replace(b",", b" ").split())
+        except ValueError:      # e.g. "1e": the token parser says where and what
+            arr.clear()
+            return False
+        self.pos = m.end()
+        return True
+
+    def rows_text(self) -> RowsText | None:
+        """The block of number arrays at pos, located by byte searches: it ends at the last
+        "]" before the next key ("=") or anything else numbers cannot hold (None: no block)."""
+        t, start = self.text, self.pos
+        head = _FIRST_ROW.match(t, start)
+        if not head:
+            return None
+        stop = t.find(b"=", head.end())
+        stop = len(t) if stop < 0 else stop
+        for c in _AFTER_ROWS:           # each search bounded by the nearest end found so far
+            at = t.find(c, head.end(), stop)
+            stop = at if at >= 0 else stop
+        end = t.rfind(b"]", head.end() - 1, stop) + 1
+        opens = _count(t, start, end, 0x5B)
+        if opens < 2 or opens != _count(t, start, end, 0x5D):
+            return None         # not one balanced block: the general parser says what it is
+        self.pos = end
+        return RowsText(t, start, end, opens - 1, start, self.lines, self.path)
 
     def number_rows(self, m: re.Match) -> NumberRows:
         line = self.line(m.start())
@@ -190,9 +318,12 @@ class _Parser:
         return self.error("expected an array of number arrays", m.start())
 
 
-def parse(text: bytes, path=None) -> SObject:
-    """Parse an SJSON document (comments allowed) into SObject / SArray / NumberRows / scalars."""
+def parse(text: bytes, path=None, *, lazy_rows: bool = False) -> SObject:
+    """Parse an SJSON document (comments allowed) into SObject / SArray / NumberRows / scalars
+    (RowsText instead of NumberRows with ``lazy_rows``)."""
     if text.startswith(b"\xef\xbb\xbf"):
         text = b"   " + text[3:]
-    p = _Parser(strip_comments(text), path)
+    if b"/" in text:        # no slash, no comment: spares a pass over a large clip
+        text = strip_comments(text)
+    p = _Parser(text, path, lazy_rows)
     return p.members(None, 0)
