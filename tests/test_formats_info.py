@@ -87,3 +87,16 @@ def test_acl_read_info_rejects_what_it_can_see(tmp_path, old, new, expected):
     with pytest.raises(FormatError, match=expected) as info:
         io.info(path)
     assert info.value.line is not None
+
+
+@pytest.mark.parametrize("body,frames", [
+    (b"1\nroot 0 0\nbone 1\n2\nroot 0 0\nbone 1\n", 2),
+    (b"1\r\nroot 0 0\r\nbone 1\r\n2\r\nroot 0 0\r\nbone 1", 2),       # CRLF, no last newline
+    (b"1\nroot 0 0\nbone 1\n\n2\nroot 0 0\nbone 1\n\n\n", 2),         # blank lines: counted exactly
+    (b"1\nroot 0 0\nbone 1\n7\nroot 0 0\nbone 1\n9\nroot 0\nbone 1\n", 3),   # numbers skip: exactly
+    (b"5\nroot 0 0\n", 1),
+])
+def test_amc_frames_are_counted_by_lines(body, frames):
+    from mocapterm.formats.asfamc import _count_amc_frames
+    head = b":FULLY-SPECIFIED\n:DEGREES\n"
+    assert _count_amc_frames(head + body, len(head)) == frames

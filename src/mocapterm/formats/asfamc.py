@@ -476,15 +476,51 @@ def read_asf(path: str | os.PathLike, fps: float | None = None) -> Motion:
 
 
 def read_amc_info(path: str | os.PathLike) -> ClipInfo:
+    """The skeleton from the ASF, the frames counted by byte scans (_count_amc_frames)."""
     with open(path, "rb") as f:
         raw = f.read()
     asf_path = _resolve_asf(Path(path), raw, None)
     skel = parse_asf(asf_path)
     sk = skeleton_of(skel, asf_path)
-    frames = len(_FRAME_LINE.findall(raw, _amc_body(raw)))
+    frames = _count_amc_frames(raw, _amc_body(raw))
     channels = sum(len(c) for c in _channels(skel, sk.names))
     return ClipInfo("amc", "skeleton", frames, DEFAULT_FPS, sk.units, sk.rest_height(), sk.up_axis,
                     os.fspath(path), len(raw), sk.n_joints, list(sk.names), channels, sk.signature())
+
+
+_FRAME_NUMBER = re.compile(rb"[ \t]*(\d+)[ \t]*\r?(?:\n|\Z)")
+
+
+def _count_amc_frames(raw: bytes, start: int) -> int:
+    """Frames of an AMC body: its lines over one frame's lines, believed when the last
+    frame's number agrees (frames numbered in steps of one); otherwise every frame-number
+    line is found (a regex pass over the body)."""
+    first = _FRAME_NUMBER.match(raw, start)
+    second = first and _FRAME_LINE.search(raw, first.end())
+    if not second:
+        return len(_FRAME_LINE.findall(raw, start))
+    per_frame = raw.count(b"\n", first.start(), second.start())
+    end = len(raw) - 1 if raw.endswith(b"\n") else len(raw)
+    lines = raw.count(b"\n", first.start(), end) + 1
+    if lines % per_frame == 0:
+        last = end
+        for _ in range(per_frame):
+            last = raw.rfind(b"\n", first.start(), last)
+        m = _FRAME_NUMBER.match(raw, last + 1)
+        frames = lines // per_frame
+        if m and int(m.group(1)) - int(first.group(1)) + 1 == frames:
+            return frames
+    return len(_FRAME_LINE.findall(raw, start))
+
+
+def read_asf_info(path: str | os.PathLike) -> ClipInfo:
+    """What read_asf reports (its rest pose as one frame), without building the motion."""
+    skel = parse_asf(path)
+    sk = skeleton_of(skel, path)
+    channels = sum(len(c) for c in _channels(skel, sk.names))
+    return ClipInfo("asf", "skeleton", 1, DEFAULT_FPS, sk.units, sk.rest_height(), sk.up_axis,
+                    os.fspath(path), os.path.getsize(path), sk.n_joints, list(sk.names), channels,
+                    sk.signature())
 
 
 class ASFFormat(FormatPlugin):
@@ -499,6 +535,9 @@ class ASFFormat(FormatPlugin):
 
     def read(self, path, fps: float | None = None, **options) -> Motion:
         return read_asf(path, fps)
+
+    def read_info(self, path) -> ClipInfo:
+        return read_asf_info(path)
 
 
 class AMCFormat(FormatPlugin):
