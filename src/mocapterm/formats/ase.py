@@ -48,7 +48,6 @@ SIGNATURE = b"*3DSMAX_ASCIIEXPORT"
 NODE_BLOCKS = (b"GEOMOBJECT", b"HELPEROBJECT", b"CAMERAOBJECT", b"LIGHTOBJECT", b"SHAPEOBJECT")
 MAX_SAMPLES = 50_000_000          # frames x joints a file may make us allocate
 _SCALE_TOLERANCE = 1e-3           # ASE prints 4 decimals: |scale - 1| below this is 1
-_STRING_OR_BRACE = re.compile(rb'"[^"\n]*"|[{}]')
 _KEYWORD = re.compile(rb"\*([A-Z0-9_]+)")
 _CONTROL_WORD = re.compile(rb"\*CONTROL_[A-Z0-9_]+")
 
@@ -101,22 +100,60 @@ def _line_of(raw: bytes, pos: int) -> int:
     return raw.count(b"\n", 0, pos) + 1
 
 
+class _Lines:
+    """Lines of offsets asked in increasing order, counted forward (one pass in all)."""
+
+    def __init__(self, raw: bytes):
+        self.raw, self.at, self.line = raw, 0, 1
+
+    def __call__(self, pos: int) -> int:
+        if pos < self.at:
+            return _line_of(self.raw, pos)
+        self.line += self.raw.count(b"\n", self.at, pos)
+        self.at = pos
+        return self.line
+
+
+def _braces(raw: bytes):
+    """Offsets and bytes of the braces outside "strings" (a string ends on its line), found
+    with forward searches that each pass over the file once (a regex would step through
+    every byte in Python's engine, 10x slower)."""
+    kinds = (b"{", b"}", b'"')
+    nxt = [raw.find(k) for k in kinds]
+    eol = -1
+    while True:
+        live = [(at, i) for i, at in enumerate(nxt) if at >= 0]
+        if not live:
+            return
+        at, i = min(live)
+        pos = at + 1
+        if i == 2:                          # a quote: skip the string if it closes on its line
+            close = nxt[2] = raw.find(b'"', pos)
+            if eol < pos:
+                eol = raw.find(b"\n", pos)
+                eol = len(raw) if eol < 0 else eol
+            if 0 <= close < eol:
+                pos = close + 1
+        else:
+            yield at, kinds[i]
+        nxt = [raw.find(k, pos) if 0 <= n < pos else n for k, n in zip(kinds, nxt)]
+
+
 def _blocks(raw: bytes, path) -> list[_Block]:
     """The tree of '{...}' blocks (braces inside quoted strings ignored), top level first."""
     top: list[_Block] = []
     stack: list[_Block] = []
-    for m in _STRING_OR_BRACE.finditer(raw):
-        tok = m.group()
+    for at, tok in _braces(raw):
         if tok == b"{":
-            head = raw[_line_start(raw, m.start()):m.start()]
+            head = raw[_line_start(raw, at):at]
             kw = _KEYWORD.search(head)
-            block = _Block(kw.group(1) if kw else b"", m.start(), -1)
+            block = _Block(kw.group(1) if kw else b"", at, -1)
             (stack[-1].children if stack else top).append(block)
             stack.append(block)
-        elif tok == b"}":
+        else:
             if not stack:
-                raise FormatError(path, "unbalanced '}'", line=_line_of(raw, m.start()))
-            stack.pop().end = m.start()
+                raise FormatError(path, "unbalanced '}'", line=_line_of(raw, at))
+            stack.pop().end = at
     if stack:
         raise FormatError(path, f"the *{stack[-1].keyword.decode()} block opened here is not "
                                 "closed, expected '}'", line=_line_of(raw, stack[-1].start))
@@ -223,6 +260,7 @@ def _object_blocks(blocks: list[_Block]):
 
 def _nodes(raw: bytes, top: list[_Block], path, with_tracks: bool = True) -> list[_Node]:
     nodes: list[_Node] = []
+    line_of = _Lines(raw)
     for obj in _object_blocks(top):
         own = obj.direct_text(raw)
         name = _quoted(own, b"NODE_NAME")
@@ -238,7 +276,7 @@ def _nodes(raw: bytes, top: list[_Block], path, with_tracks: bool = True) -> lis
             tm_name = _quoted(tm.direct_text(raw), b"NODE_NAME") or name
             node_name = name if i == 0 else (tm_name if tm_name != name else f"{name}.Target")
             node = _Node(node_name, parent if i == 0 else None, obj.keyword.decode().lower(),
-                         _matrix(raw, tm, path), _line_of(raw, obj.start))
+                         _matrix(raw, tm, path), line_of(obj.start))
             anim = anims.get(name if i == 0 else tm_name)
             if anim is not None:
                 node.tracks = _tracks(raw, anim, path) if with_tracks else {
