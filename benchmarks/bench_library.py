@@ -50,14 +50,19 @@ def _format_of(path: Path) -> str | None:
         return None
 
 
-def probe_costs(sources: list[Path]) -> dict[str, tuple[int, float]]:
-    """format -> (files, mean ms) of one probe (hash + metadata) per corpus file."""
+def probe_costs(sources: list[Path], repeat: int = 3) -> dict[str, tuple[int, float]]:
+    """format -> (files, mean ms) of one probe (hash + metadata) per corpus file: the best
+    of ``repeat`` in CPU time of this process (other processes' load does not count)."""
     from mocapterm.library.probe import probe
     costs: dict[str, list[float]] = {}
     for p in sources:
-        t = time.perf_counter()
-        row = probe(str(p), p.name)
-        costs.setdefault(row.get("format") or "?", []).append(time.perf_counter() - t)
+        best, fmt = float("inf"), "?"
+        for _ in range(repeat):
+            t = time.process_time()
+            row = probe(str(p), p.name)
+            best = min(best, time.process_time() - t)
+            fmt = row.get("format") or "?"
+        costs.setdefault(fmt, []).append(best)
     return {k: (len(v), 1000 * sum(v) / len(v)) for k, v in sorted(costs.items())}
 
 

@@ -17,6 +17,7 @@ back, the metrics use the vertex distances). Scale tracks become ``Motion.scales
 
 from __future__ import annotations
 
+import math
 import os
 import warnings
 
@@ -50,15 +51,15 @@ def _whole_number(obj: sjson.SObject, key: str, path, *, minimum: int = 1) -> in
     return int(v)
 
 
-def _vector(v, width: int, what: str, path, line) -> np.ndarray:
+def _vector(v, width: int, what: str, path, line) -> list[float]:
     """A small fixed-size vector (bind pose entries): numbers or binary-exact hex strings."""
-    if isinstance(v, sjson.NumberRows):
-        raise _fail(path, f"expected {width} numbers for {what}, found an array of arrays", line)
+    if isinstance(v, (sjson.NumberRows, sjson.RowsText)):
+        raise _fail(path, f"expected {width} numbers for {what}, found an array of arrays", line())
     if not isinstance(v, list) or len(v) != width:
-        raise _fail(path, f"expected {width} numbers for {what}", line)
-    out = np.array([_hex_or_number(x, what, path, line) for x in v], dtype=np.float64)
-    if not np.all(np.isfinite(out)):
-        raise _fail(path, f"expected finite numbers for {what}", line)
+        raise _fail(path, f"expected {width} numbers for {what}", line())
+    out = [_hex_or_number(x, what, path, line) for x in v]
+    if not all(map(math.isfinite, out)):      # plain floats: numpy costs more for 3 numbers
+        raise _fail(path, f"expected finite numbers for {what}", line())
     return out
 
 
@@ -70,7 +71,7 @@ def _hex_or_number(x, what, path, line) -> float:
             return float(np.array([int(x, 16)], dtype=np.uint64).view(np.float64)[0])
         except ValueError:
             pass
-    raise _fail(path, f"expected a number in {what}, found {x!r}", line)
+    raise _fail(path, f"expected a number in {what}, found {x!r}", line() if callable(line) else line)
 
 
 def _rows(v, width: int, n: int, what: str, path, line) -> np.ndarray:
@@ -138,7 +139,8 @@ def _bones(doc: sjson.SObject, path):
         entry = {}
         for key, width in (("bind_rotation", 4), ("bind_translation", 3), ("bind_scale", 3)):
             if key in b:
-                entry[key] = _vector(b[key], width, f"{key} of bone {name!r}", path, b.line_of(key)).tolist()
+                entry[key] = _vector(b[key], width, f"{key} of bone {name!r}", path,
+                                     lambda: b.line_of(key))   # counted only for an error
         index[name] = len(names)
         names.append(name)
         parents.append(index[parent] if parent else -1)
@@ -285,10 +287,9 @@ def _lazy_rows(v: sjson.RowsText, width: int, n: int, what: str, path, translati
     head = v.head(2)
     if any(len(row) != width for row in head):
         raise _fail(path, f"expected {width} values a sample in {what}", v.line)
-    head = np.array(head, dtype=np.float64)
-    if not np.all(np.isfinite(head)):
+    if not all(map(math.isfinite, head[0] + head[-1])):
         raise _fail(path, f"sample 0 or 1 of {what} is not a finite number", v.line)
-    if len(head) > 1 and np.any(head[1] != head[0]):
+    if head[-1] != head[0]:
         return head[0], True
     if v.all_same():
         return head[0], False

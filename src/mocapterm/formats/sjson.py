@@ -29,6 +29,10 @@ _KEY = re.compile(rb'[A-Za-z_][A-Za-z0-9_.\-]*|"(?:[^"\\\n]|\\.)*"')
 _NUMBER = re.compile(rb"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 _WORD = re.compile(rb"[A-Za-z_][A-Za-z0-9_.\-]*")
 _STRING = re.compile(rb'"((?:[^"\\\n]|\\.)*)"')
+# One match for the common cases (fewer Python steps); anything else takes the steps above.
+_MEMBER = re.compile(rb'[\s,]*+([A-Za-z_][A-Za-z0-9_.\-]*|"(?:[^"\\\n]|\\.)*")[\s,]*+[=:]')
+_SCALAR = re.compile(rb'[\s,]*+(?:"((?:[^"\\\n]|\\.)*)"|([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)'
+                     rb'|([A-Za-z_][A-Za-z0-9_.\-]*))')
 # A block of plain number arrays: [ [1, 2] [3, 4] ... ] with nothing else inside.
 _NUMBER_ROWS = re.compile(rb"\[[\s,]*+(?:\[[-+0-9.eE,\s]*+\][\s,]*+)++\]")
 _ROW = re.compile(rb"\[([^\[\]]*)\]")
@@ -193,6 +197,13 @@ class _Parser:
     def members(self, close: bytes | None, depth: int) -> SObject:
         obj = SObject(self.mark(), self.lines)
         while True:
+            m = _MEMBER.match(self.text, self.pos)
+            if m:
+                key = m.group(1).strip(b'"').decode("utf-8", "replace")
+                obj.lines[key] = self.mark(m.start(1))
+                self.pos = m.end()
+                obj[key] = self.value(depth + 1)
+                continue
             self.skip()
             if self.pos >= len(self.text) or self.text[self.pos:self.pos + 1] == close:
                 if close is not None and self.pos >= len(self.text):
@@ -214,6 +225,10 @@ class _Parser:
     def value(self, depth: int):
         if depth > MAX_DEPTH:
             raise self.error(f"values nested deeper than {MAX_DEPTH} levels")
+        m = _SCALAR.match(self.text, self.pos)
+        if m:
+            self.pos = m.end()
+            return self.scalar(m)
         self.skip()
         c = self.text[self.pos:self.pos + 1]
         if c == b"{":
@@ -237,6 +252,16 @@ class _Parser:
             word = m.group().decode()
             return {"true": True, "false": False}.get(word, word)
         raise self.error(f"expected a value, found {self.found()}")
+
+    @staticmethod
+    def scalar(m: re.Match):
+        text, number, word = m.groups()
+        if text is not None:
+            return text.decode("utf-8", "replace").replace('\\"', '"').replace("\\\\", "\\")
+        if number is not None:
+            return float(number)
+        word = word.decode()
+        return {"true": True, "false": False}.get(word, word)
 
     def array(self, depth: int):
         rows = self.rows_text() if self.lazy_rows else None
