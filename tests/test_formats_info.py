@@ -100,3 +100,31 @@ def test_amc_frames_are_counted_by_lines(body, frames):
     from mocapterm.formats.asfamc import _count_amc_frames
     head = b":FULLY-SPECIFIED\n:DEGREES\n"
     assert _count_amc_frames(head + body, len(head)) == frames
+
+
+def _long_trc(tmp_path, rows: int = 600):
+    from mocapterm.core.markers import Markers
+    import numpy as np
+    rng = np.random.default_rng(0)
+    standing = np.array([[0, 0, 0.1], [0.2, 0, 0.9], [0, 0.1, 1.4], [0.1, 0.1, 1.7]])
+    pos = standing + 0.01 * rng.normal(size=(rows, 4, 3))
+    pos[300:, 3] = np.nan                    # a marker lost late in the take
+    path = tmp_path / "long.trc"
+    io.save(Markers(["a", "b", "c", "d"], 100.0, pos, "m", "z"), path)
+    return path
+
+
+@pytest.mark.parametrize("edit", ["none", "blank line", "skipped frame", "wide row"])
+def test_trc_rows_counted_beyond_the_sample(tmp_path, edit):
+    """Past the sampled rows, lines are counted only when the table is regular; anything
+    irregular is read in full, so read_info still says what a full read says."""
+    path = _long_trc(tmp_path)
+    lines = path.read_bytes().split(b"\n")
+    if edit == "blank line":
+        lines.insert(400, b"")
+    elif edit == "skipped frame":
+        del lines[400]
+    elif edit == "wide row":
+        lines[500] += b"\t1\t2\t3"
+    path.write_bytes(b"\n".join(lines))
+    check_info(io.format_named("trc"), path)

@@ -256,19 +256,67 @@ def _decimals(raw: bytes, h: _Header) -> int:
 
 
 def read_trc_info(path: str | os.PathLike) -> ClipInfo:
-    """Header and the table (one vectorized parse: the header's frame count may be wrong);
-    the height and the up axis from the first rows only."""
+    """Header and the first rows (height, up axis); the rows counted by byte scans where
+    the table is regular (_counted_rows), else read in full (one vectorized parse)."""
     raw = _read(path)
     h = _Header(raw, path)
-    rows = _parse_rows(raw, h, path)
-    sample = _markers(h, rows[:_INFO_SAMPLE_ROWS], "", path, sample=True)
+    first = _ROW.search(raw, h.data_start)
+    columns = h.columns
+    cut = _after_lines(raw, first.start(), _INFO_SAMPLE_ROWS) if first else len(raw)
+    rows = _parse_rows(raw[:cut], h, path)
+    n = rows.shape[0]
+    if cut < len(raw):
+        counted = _counted_rows(raw, h, first.start(), rows) if h.columns == columns else None
+        if counted is None:             # irregular (or widened): read in full
+            rows = _parse_rows(raw, h, path)
+            counted, rows = rows.shape[0], rows[:_INFO_SAMPLE_ROWS]
+        n = counted
+    sample = _markers(h, rows, "", path, sample=True)
     declared = h.count("NumFrames")
-    if declared is not None and declared != rows.shape[0]:
+    if declared is not None and declared != n:
         warnings.warn(f"{path}: the header says {declared} frames, the file holds "
-                      f"{rows.shape[0]}", MocaptermWarning, stacklevel=2)
-    return ClipInfo("trc", "markers", rows.shape[0], h.fps, sample.units, sample.height(),
+                      f"{n}", MocaptermWarning, stacklevel=2)
+    return ClipInfo("trc", "markers", n, h.fps, sample.units, sample.height(),
                     sample.up_axis, os.fspath(path), len(raw), markers=len(h.names),
                     marker_names=list(h.names))
+
+
+def _after_lines(raw: bytes, start: int, n: int) -> int:
+    """The offset after n lines from start (the end of the file if it has fewer)."""
+    pos = start
+    for _ in range(n):
+        pos = raw.find(b"\n", pos) + 1
+        if pos == 0:
+            return len(raw)
+    return pos
+
+
+def _counted_rows(raw: bytes, h: _Header, start: int, sample: np.ndarray) -> int | None:
+    """The data rows from start, as lines, when the table is regular: frame numbers in steps
+    of one from the first row to the last (so no blank or stray lines) and every line with
+    the first row's cells, none past the named markers but an empty last one. None: unsure."""
+    if h.delimiter is None or not np.isfinite(sample[0, 0]):
+        return None
+    d = h.delimiter.encode()
+    blank = b" \r\n" + (b"" if d == b"\t" else b"\t")
+    end = len(raw)
+    while end > start and raw[end - 1] in blank:
+        end -= 1
+    lines = raw.count(b"\n", start, end) + 1
+    last = raw[raw.rfind(b"\n", start, end) + 1:end].split(d, 1)[0]
+    try:
+        if float(last) - sample[0, 0] + 1 != lines:
+            return None
+    except ValueError:
+        return None
+    per_row = raw.count(d, start, raw.find(b"\n", start, end) if lines > 1 else end)
+    if raw.count(d, start, end) != per_row * lines or per_row + 1 > h.columns + 1:
+        return None
+    if per_row + 1 > h.columns:         # one cell past the markers on every row: empty
+        closed = raw.count(d + b"\n", start, end) + raw.count(d + b"\r\n", start, end)
+        if closed + (raw[end - 1:end] == d) != lines:
+            return None
+    return lines
 
 
 # --- writing ---------------------------------------------------------------------------------
