@@ -1,17 +1,25 @@
 """Catalogue benchmark: scan, rescan and search an archive of N files made by hard-linking
 the corpus files, against baselines in the same run.
 
-    python benchmarks/bench_library.py [--files 10000] [--corpus ../shared/corpus]
+    python benchmarks/bench_library.py [--files 10000] [--corpus ../shared/corpus] [--formats bvh]
+
+The archive cycles through every corpus file a format claims, in every format (acl-sjson,
+amc/asf, ase, bvh, c3d, trc; the broken files too, as a real archive has them): that is the
+default mix. ``--formats bvh`` (comma-separated names) builds it from those formats only.
 
 Targets (issue 7): first scan >= 500 files/s, rescan with nothing changed < 1 s, search
 < 50 ms. Baselines: the same scan in one process (no pool), a scan that loads every file in
 full (measured on a sample, extrapolated), and search by filtering every row in Python.
+Besides wall time the first scan reports its CPU time a file (this process and the workers):
+on a shared machine that is the steadier figure, and cores / CPU time is the rate the pool
+reaches when it has the cores to itself.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import resource
 import shutil
 import statistics
 import subprocess
@@ -79,6 +87,12 @@ def build_archive(dest: Path, sources: list[Path], n: int, per_folder: int = 100
             shutil.copyfile(src, target)
 
 
+def cpu_seconds() -> float:
+    """CPU time of this process and its finished children (the scan workers)."""
+    me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
 def timed(fn, repeat: int = 1) -> float:
     times = []
     for _ in range(repeat):
@@ -134,7 +148,9 @@ def run(tmp: Path, sources: list[Path], n: int):
     for fmt, (count, ms) in probe_costs(sources).items():
         print(f"  {fmt:10s} {count:3d} files  {ms:7.2f} ms a file")
 
+    cpu = cpu_seconds()
     t_first = timed(lambda: scan(archive))
+    cpu = cpu_seconds() - cpu
     t_rescan = timed(lambda: scan(archive), repeat=3)
     serial_cat = tmp / "serial.sqlite"
     t_serial = timed(lambda: scan(archive, serial_cat, workers=1))
@@ -143,7 +159,10 @@ def run(tmp: Path, sources: list[Path], n: int):
     cli = [sys.executable, "-m", "mocapterm.cli", "scan", str(archive)]
     t_cli = timed(lambda: subprocess.run(cli, check=True, capture_output=True), repeat=3)
 
+    cores = os.cpu_count() or 1
     print(f"\nfirst scan   {t_first:7.2f} s  {n / t_first:8.0f} files/s  (target >= 500)")
+    print(f"  CPU        {1000 * cpu / n:6.2f} ms a file (parent and workers): "
+          f"{cores * n / cpu:.0f} files/s on {cores} free cores")
     print(f"  one process {t_serial:6.2f} s  {n / t_serial:8.0f} files/s  -> pool is {t_serial / t_first:.2f}x faster")
     print(f"  full loads  {t_full:6.2f} s  {n / t_full:8.0f} files/s (extrapolated from {len(sample)})"
           f"  -> metadata-only is {t_full / t_first:.1f}x faster")
