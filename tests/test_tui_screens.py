@@ -93,7 +93,7 @@ async def test_report_runs_and_exports(archive, monkeypatch):
         await pilot.pause(0.1)
         screen = app.screen
         screen.query_one("#params").value = "scale=2"
-        await pilot.press("r")
+        await pilot.press("g")
         await settle(app, pilot, 0.2)
         assert [(r["clip"].rsplit("/", 1)[-1], r["codec"]) for r in screen.rows] == [("xia_angry_walk.bvh", "thesis")]
         row = screen.rows[0]
@@ -114,7 +114,7 @@ async def test_report_runs_and_exports(archive, monkeypatch):
         written = []
         monkeypatch.setattr(compression, "write_container", lambda *args: written.append(args))
         screen.query_one("#write-mcz").value = True
-        await pilot.press("r")
+        await pilot.press("g")
         await settle(app, pilot, 0.2)
         assert [(w[0].name, w[2], w[3]) for w in written] == [("xia_angry_walk.thesis.mcz", "thesis", {"scale": 2})]
         assert "1 .mcz files written" in text_of(screen.query_one("#comp-state"))
@@ -138,10 +138,10 @@ async def test_report_over_the_whole_library_can_be_cancelled(archive, monkeypat
     with_codecs(monkeypatch, slow)
     app = MocaptermApp(archive, scan_on_start=False)
     async with app.run_test(size=(80, 24)) as pilot:
-        await pilot.press("2", "a", "r")     # whole library, run
+        await pilot.press("2", "l", "g")     # whole library, run
         await pilot.pause(0.1)
         assert started.wait(5)
-        await pilot.press("r")                        # a second run is refused while one runs
+        await pilot.press("g")                        # a second run is refused while one runs
         await pilot.press("escape")
         await settle(app, pilot, 0.2)
         assert "cancelled" in text_of(app.screen.query_one("#comp-state"))
@@ -152,7 +152,7 @@ async def test_compression_says_what_is_missing(archive, monkeypatch):
     without_optional_plugins(monkeypatch)
     app = MocaptermApp(archive, scan_on_start=False)
     async with app.run_test(size=(80, 24)) as pilot:
-        await pilot.press("2", "r", "e")
+        await pilot.press("2", "g", "e")
         await pilot.pause(0.1)
         assert "needs the codecs plugin" in text_of(app.screen.query_one("#comp-state"))
         assert app.is_running
@@ -263,7 +263,7 @@ async def test_report_with_the_installed_codecs(archive):
         chooser.select("thesis")
         screen.query_one("#params").value = "chunk_keys=128"
         screen.query_one("#write-mcz").value = True
-        await pilot.press("r")
+        await pilot.press("g")
         await settle(app, pilot, 0.3)
         [row] = screen.rows
         assert row["codec"] == "thesis" and row["error"] is None and row["ratio"] > 2
@@ -281,7 +281,7 @@ async def test_report_with_the_installed_codecs(archive):
         assert first["codec"] == "thesis" and float(first["ratio_acl"]) == pytest.approx(row["ratio"])
         assert app.session.catalog.get("xia_angry_walk.bvh").ratio == pytest.approx(row["ratio"])
         screen.query_one("#params").value = "no_such=1"
-        await pilot.press("r")
+        await pilot.press("g")
         await pilot.pause(0.1)
         assert "no chosen codec has a parameter no_such" in text_of(screen.query_one("#comp-state"))
 

@@ -88,11 +88,11 @@ def test_mocapterm_sample_data_in_a_terminal(pane):
     pane.keys("Home", "Space", "Space", pause=0.6)              # mark both
     pane.wait_for(f"2 of {n} clips · 2 marked", line=True)
     pane.keys("c")                                              # compress them
-    pane.wait_for("2 clips chosen · r runs the report", line=True)
+    pane.wait_for("2 clips chosen · g runs the report", line=True)
     if isinstance(codecs(), Missing):
         assert "needs the codecs plugin" in pane.wait_for("needs the codecs")
     else:
-        pane.keys("r")                                          # the first codec, both clips
+        pane.keys("g")                                          # the first codec, both clips
         screen = pane.wait_for("2 results · e exports", timeout=120, line=True)
         rows = [line.split("▕", 1)[-1] for line in screen.splitlines() if ".bvh" in line]
         assert len(rows) == 2 and all(codecs()[0].name in line for line in rows)

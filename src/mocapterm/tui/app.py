@@ -23,12 +23,14 @@ class MocaptermApp(App):
              "transition": lambda: _screen("transition", "TransitionScreen"),
              "plugins": lambda: _screen("plugins", "PluginsScreen")}
     DEFAULT_MODE = "library"
+    # The footer keeps to what fits 80 columns beside a screen's own keys; the rest are in
+    # the help screen (tooltip: the longer text) and the command palette.
     BINDINGS = [
-        Binding("1", "switch_mode('library')", "Library"),
-        Binding("2", "switch_mode('compression')", "Compress"),
-        Binding("3", "switch_mode('transition')", "Transition"),
-        Binding("4", "switch_mode('plugins')", "Plugins"),
-        Binding("question_mark,f1", "help", "Help"),
+        Binding("1", "switch_mode('library')", "Library", show=False),
+        Binding("2", "switch_mode('compression')", "Compress", show=False),
+        Binding("3", "switch_mode('transition')", "Transition", show=False),
+        Binding("4", "switch_mode('plugins')", "Plugins", show=False),
+        Binding("question_mark,f1", "help", "Help", tooltip="Help: every key"),
         Binding("q", "quit", "Quit"),
         Binding("ctrl+p", "command_palette", "Palette", show=False),
     ]
@@ -50,10 +52,11 @@ class MocaptermApp(App):
             yield SystemCommand(f"Go to {title}", f"switch to the {title} screen",
                                 partial(self.switch_mode, mode))
         yield SystemCommand("Help: keys", "every key of every screen", self.action_help)
-        for binding in getattr(screen, "BINDINGS", []):
-            if isinstance(binding, Binding) and binding.description:
-                yield SystemCommand(binding.description, f"key {binding.key}",
-                                    partial(screen.run_action, binding.action))
+        for node in _binding_nodes(screen):
+            for binding in getattr(node, "BINDINGS", []):
+                if isinstance(binding, Binding) and binding.description:
+                    yield SystemCommand(binding.tooltip or binding.description, f"key {binding.key}",
+                                        partial(node.run_action, binding.action))
 
     def on_worker_state_changed(self, event: Worker.StateChanged) -> None:
         """A bug in a worker is shown, never a crash (project errors are handled in place)."""
@@ -61,6 +64,16 @@ class MocaptermApp(App):
             err = event.worker.error
             self.notify(f"{type(err).__name__}: {err}", title="internal error", severity="error",
                         timeout=10)
+
+
+def _binding_nodes(screen) -> list:
+    """The screen and the focused widget with its ancestors below the screen: whose keys
+    work now (the footer hides some of them; the palette offers them all)."""
+    nodes, node = [screen], screen.focused
+    while node is not None and node is not screen:
+        nodes.append(node)
+        node = node.parent
+    return nodes
 
 
 def _screen(module: str, name: str):

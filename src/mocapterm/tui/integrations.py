@@ -9,6 +9,8 @@ say which plugin is missing, and never raise at import. The preview player comes
 from __future__ import annotations
 
 import importlib
+import inspect
+import os
 from dataclasses import dataclass
 
 
@@ -63,6 +65,19 @@ def report_runner():
         if callable(fn):
             return fn
     return Missing("Compression", "codecs", "mocapterm.codecs has no run_report")
+
+
+def report_jobs(runner, tasks: int) -> dict:
+    """``jobs=`` for a report runner that takes it: a process a core this process may use,
+    never more than the tasks (one a clip and codec); {} for a runner without it."""
+    try:
+        takes = "jobs" in inspect.signature(runner).parameters
+    except (TypeError, ValueError):
+        takes = False
+    if not takes:
+        return {}
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return {"jobs": max(1, min(cores or 1, tasks))}
 
 
 def roundtrip(motion, codec_name: str, params: dict):

@@ -33,7 +33,7 @@ def key_map() -> list[tuple[str, list[tuple[str, str]]]]:
                 key, action, desc = (list(b) + [""])[:3]
                 rows.append((key, desc or action))
             else:
-                rows.append((_keys(b), b.description or b.action))
+                rows.append((_keys(b), b.tooltip or b.description or b.action))
         if rows:
             out.append((where, rows))
     return out

@@ -18,8 +18,8 @@ from textual.widgets import (Checkbox, DataTable, Footer, Input, Label, Progress
 
 from ...errors import MocaptermError, UsageError
 from ..export import export_report
-from ..integrations import (Missing, codecs, field, report_exporters, report_runner, roundtrip,
-                            write_container)
+from ..integrations import (Missing, codecs, field, report_exporters, report_jobs, report_runner,
+                            roundtrip, write_container)
 from ..widgets.error_chart import ErrorChart
 from ..widgets.preview_pane import PreviewPane
 from .dialogs import PromptDialog
@@ -90,11 +90,13 @@ def error_colors(errors) -> np.ndarray:
 
 
 class CompressionScreen(Screen):
+    # Not r or a: the preview player (focusable here) resets its view on r and orbits on a,
+    # and a focused widget's key wins, so those would do one thing or the other by focus.
     BINDINGS = [
-        Binding("r", "run", "Run report"),
+        Binding("g", "run", "Run report"),
         Binding("escape", "cancel", "Cancel run"),
         Binding("e", "export", "Export"),
-        Binding("a", "scope_all", "Whole library", show=False),
+        Binding("l", "scope_all", "Whole library", show=False),
     ]
 
     def __init__(self):
@@ -158,7 +160,7 @@ class CompressionScreen(Screen):
             state.update(f"{missing}. Install it, then reopen mocapterm.")
             return
         chosen = len(self.app.selection)
-        state.update(message or f"{chosen} clip{'s' * (chosen != 1)} chosen · r runs the report")
+        state.update(message or f"{chosen} clip{'s' * (chosen != 1)} chosen · g runs the report")
 
     def _clips(self):
         if self.query_one("#scope-all", RadioButton).value:
@@ -205,8 +207,10 @@ class CompressionScreen(Screen):
         def progress(done, total, row=None):
             self.app.call_from_thread(self.query_one("#comp-progress", ProgressBar).update,
                                       progress=done, total=total)
+        jobs = report_jobs(self.runner, len(paths) * len(names))     # the cores, as processes
         try:
-            rows = list(self.runner(paths, names, params, progress=progress, cancel=self.cancel_event))
+            rows = list(self.runner(paths, names, params, progress=progress, cancel=self.cancel_event,
+                                    **jobs))
             written = self._write_containers(rows, params) if write_mcz else 0
         except MocaptermError as exc:
             self.app.call_from_thread(self._finished, None, str(exc))
@@ -286,7 +290,7 @@ class CompressionScreen(Screen):
 
     def action_export(self) -> None:
         if not self.rows:
-            self.notify("no results to export yet (r runs a report)", severity="warning")
+            self.notify("no results to export yet (g runs a report)", severity="warning")
             return
 
         def done(name: str | None) -> None:

@@ -27,15 +27,16 @@ FIRST_PAGE = 200        # clips shown at once on opening; the rest follow from a
 
 class LibraryScreen(Screen):
     BINDINGS = [
-        Binding("slash", "focus_filter", "Filter"),
+        Binding("slash", "focus_filter", "Filter", tooltip="Filter: text or search syntax"),
         Binding("escape", "clear_filter", "Clear filter", show=False),
-        Binding("t", "edit_tags", "Tags"),
-        Binding("n", "edit_note", "Note"),
-        Binding("d", "toggle_side", "Side pane"),
-        Binding("v", "next_tab", "Next tab"),
-        Binding("c", "compress", "Compress"),
-        Binding("x", "transition", "Transition"),
-        Binding("u", "rescan", "Rescan"),
+        Binding("t", "edit_tags", "Tags", tooltip="Edit tags"),
+        Binding("n", "edit_note", "Note", show=False, tooltip="Edit the note"),
+        Binding("d", "toggle_side", "Side pane", show=False, tooltip="Show or hide the side pane"),
+        Binding("v", "next_tab", "Next tab", show=False, tooltip="Next tab of the side pane"),
+        Binding("c", "compress", "Compress", tooltip="Compress the marked clips"),
+        Binding("x", "transition", "Transition", show=False,
+                tooltip="Transition between the marked clips"),
+        Binding("u", "rescan", "Rescan", show=False, tooltip="Rescan the archive"),
     ]
 
     def __init__(self):

@@ -106,11 +106,11 @@ class ClipTable(ScrollView, can_focus=True):
         Binding("pagedown", "page(1)", "Page down", show=False),
         Binding("home", "jump(0)", "First", show=False),
         Binding("end", "jump(-1)", "Last", show=False),
-        Binding("enter", "choose", "Preview"),
-        Binding("space", "mark", "Mark"),
+        Binding("enter", "choose", "Preview", tooltip="Preview the clip"),
+        Binding("space", "mark", "Mark", tooltip="Mark or unmark the clip"),
         Binding("asterisk", "mark_all", "Mark all", show=False),
-        Binding("s", "sort_next", "Sort"),
-        Binding("S", "sort_reverse", "Reverse", show=False),
+        Binding("s", "sort_next", "Sort", show=False, tooltip="Sort by the next column"),
+        Binding("S", "sort_reverse", "Reverse", show=False, tooltip="Reverse the sort"),
     ]
 
     cursor: reactive[int] = reactive(0, always_update=True)
