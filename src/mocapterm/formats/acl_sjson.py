@@ -293,7 +293,9 @@ def _lazy_rows(v: sjson.RowsText, width: int, n: int, what: str, path, translati
         return head[0], True
     if v.all_same():
         return head[0], False
-    values = _rows(sjson.NumberRows(v.values(), v.line), width, n, what, path, v.line)
+    values = v.values()
+    if values.shape != (n, width) or not np.isfinite(values).all():
+        raise _fail(path, f"expected {n} samples of {width} finite numbers in {what}", v.line)
     return head[0], bool(np.ptp(values, axis=0).max() > 0)
 
 

@@ -140,7 +140,7 @@ class RowsText:
 
     def values(self) -> np.ndarray:
         """The rows as a [rows, width] matrix (FormatError at a bad row)."""
-        p = _Parser(self.text, self.path)
+        p = _Parser(self.text, self.path, lazy_rows=True)     # lines counted only for an error
         m = _NUMBER_ROWS.match(self.text, self.start)
         if not m or m.end() != self.end:
             raise p.error("expected an array of number arrays", self.start)
@@ -316,7 +316,7 @@ class _Parser:
         return RowsText(t, start, end, opens - 1, start, self.lines, self.path)
 
     def number_rows(self, m: re.Match) -> NumberRows:
-        line = self.line(m.start())
+        line = self.mark(m.start())         # an offset in a lazy parse (RowsText.values only)
         rows = _ROW.findall(m.group(), 1)
         flat = b"\n".join(rows).replace(b",", b" ")
         values, n_rows, cols, err = parse_floats(flat)
