@@ -69,7 +69,7 @@ async def report(app, pilot):
     chooser = app.screen.query_one("#codecs")
     chooser.deselect_all()
     chooser.select("thesis")
-    await pilot.press("r")
+    await pilot.press("g")
     await settle(app, pilot)
     app.screen.query_one("#results").focus()
     await settle(app, pilot, 1.0)
