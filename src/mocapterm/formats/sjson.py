@@ -148,6 +148,10 @@ class RowsText:
 
 
 def _count(text: bytes, start: int, end: int, byte: int) -> int:
+    """Occurrences of a byte: numpy's compare-and-count is 3x bytes.count on a large block,
+    its set-up dearer on a small one."""
+    if end - start < 1 << 16:
+        return text.count(bytes((byte,)), start, end)
     return int(np.count_nonzero(np.frombuffer(text, np.uint8, end - start, start) == byte))
 
 
