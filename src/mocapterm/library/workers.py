@@ -66,8 +66,8 @@ def run_parallel(batches: list[list], workers: int, validate: bool, cancel=None)
                 batch = busy.pop(proc)
                 results = _decode(line)
                 if results is not None:
+                    feed(proc)          # the next batch first: it works while these are recorded
                     yield results
-                    feed(proc)
                     continue
                 _stop(proc)
                 code = proc.returncode
