@@ -107,3 +107,24 @@ def test_report_jobs():
     assert report_jobs(lambda paths, codecs, params, jobs=1: None, 100) == {"jobs": cores}
     assert report_jobs(lambda paths, codecs, params, jobs=1: None, 1) == {"jobs": 1}
     assert report_jobs(lambda paths, codecs, params, progress=None: None, 100) == {}
+
+
+@pytest.mark.asyncio
+async def test_quitting_mid_report_cancels_it(archive, monkeypatch):
+    """A report's process pool would hold the exit until its clips are measured."""
+    import threading
+    seen: list[threading.Event] = []
+
+    def runner(paths, codecs, params, progress=None, cancel=None, jobs=1):
+        seen.append(cancel)
+        cancel.wait(10)
+        return []
+
+    with_codecs(monkeypatch, runner)
+    app = MocaptermApp(archive, scan_on_start=False)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await pilot.press("2", "l", "g")
+        await pilot.pause(0.2)
+        assert seen and not seen[0].is_set()
+        await pilot.press("q")
+    assert seen[0].is_set()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 from functools import partial
 
 from textual.app import App, SystemCommand
@@ -40,6 +41,16 @@ class MocaptermApp(App):
         self.session = ArchiveSession(archive, catalog)
         self.scan_on_start = scan_on_start
         self.selection: list = []      # clips the library passes to the other screens
+        # Long work that takes a cancel event (reports), set on exit: a report's process pool
+        # would otherwise hold the exit until the clips in its hands are measured.
+        self.cancel_on_exit: set[threading.Event] = set()
+
+    def exit(self, *args, **kwargs) -> None:
+        if self.cancel_on_exit:
+            for event in list(self.cancel_on_exit):
+                event.set()
+            _stop_report_processes()
+        super().exit(*args, **kwargs)
 
     def action_help(self) -> None:
         if not isinstance(self.screen, HelpScreen):
@@ -64,6 +75,14 @@ class MocaptermApp(App):
             err = event.worker.error
             self.notify(f"{type(err).__name__}: {err}", title="internal error", severity="error",
                         timeout=10)
+
+
+def _stop_report_processes() -> None:
+    """The report pool's processes (the TUI's only multiprocessing children; scans use plain
+    subprocesses), stopped at exit: they only measure, so nothing is left half-written."""
+    import multiprocessing
+    for child in multiprocessing.active_children():
+        child.terminate()
 
 
 def _binding_nodes(screen) -> list:

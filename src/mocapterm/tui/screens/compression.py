@@ -197,6 +197,7 @@ class CompressionScreen(Screen):
         bar.display = True
         bar.update(total=len(clips) * len(chosen), progress=0)
         self.cancel_event = threading.Event()
+        self.app.cancel_on_exit.add(self.cancel_event)    # quitting mid-report stops it
         self._describe(f"running {', '.join(names)} over {len(clips)} clips… esc cancels")
         self._run(clips, names, params, self.query_one("#write-mcz", Checkbox).value)
 
@@ -233,6 +234,7 @@ class CompressionScreen(Screen):
 
     def _finished(self, rows, note: str) -> None:
         cancelled = bool(self.cancel_event and self.cancel_event.is_set())
+        self.app.cancel_on_exit.discard(self.cancel_event)
         self.cancel_event = None
         self.query_one("#comp-progress").display = False
         if rows is None:
