@@ -76,7 +76,7 @@ async def report(app, pilot):
 
 
 async def transition(app, pilot):
-    await pilot.press("3", "f")
+    await pilot.press("3", "g")
     await settle(app, pilot, 0.5)
     await pilot.press("p")
     await settle(app, pilot, 1.0)

@@ -9,7 +9,7 @@ from textual.widgets._footer import FooterKey
 
 from mocapterm.tui.app import MocaptermApp
 from mocapterm.tui.integrations import Missing, motion_view_class, report_jobs
-from mocapterm.tui.screens import compression
+from mocapterm.tui.screens import compression, transition
 from .test_tui_screens import fake_report, with_codecs
 from .tui_helpers import make_archive, settle, text_of
 
@@ -55,14 +55,15 @@ async def test_hidden_keys_are_in_the_palette(archive):
                 "Reverse the sort", "Go to Compression"} <= titles
 
 
-def test_no_screen_key_is_shadowed_by_the_player():
-    """A focused widget's key wins: the player's keys must not be a screen's own there."""
+@pytest.mark.parametrize("screen", [compression.CompressionScreen, transition.TransitionScreen])
+def test_no_screen_key_is_shadowed_by_the_player(screen):
+    """A focused widget's key wins: the player's keys must not be the screen's own there."""
     view = motion_view_class()
     if isinstance(view, Missing):
         pytest.skip("the preview plugin is not installed")
     player = {k.strip() for b in view.BINDINGS for k in b.key.split(",")}
-    screen = {k.strip() for b in compression.CompressionScreen.BINDINGS for k in b.key.split(",")}
-    assert not (player & screen - {"escape"})
+    own = {k.strip() for b in screen.BINDINGS for k in b.key.split(",")}
+    assert not (player & own - {"escape"})
 
 
 @pytest.mark.asyncio

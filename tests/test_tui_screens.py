@@ -187,14 +187,14 @@ async def test_transition_finds_previews_and_saves(archive, monkeypatch):
         b = screen.query_one("#clip-b").value
         assert a != b and {screen._clips[a].name, screen._clips[b].name} == {"cmu_05_20_modern_dance", "xia_angry_walk"}
         assert "broken_take" not in {c.name for c in screen._clips.values()}     # only readable skeletons
-        await pilot.press("f")
+        await pilot.press("g")
         await settle(app, pilot, 0.3)
         assert screen.query_one("#candidates").row_count == 5
         await pilot.press("p")
         await settle(app, pilot, 0.3)
         assert screen.result is not None and screen.result.n_frames > 1
         assert "seam jerk ratio 1.25" in text_of(screen.query_one("#trans-state"))
-        await answer(app, pilot, "s", "seam.bvh")
+        await answer(app, pilot, "e", "seam.bvh")
         await pilot.pause(0.2)
         saved = io.load(archive / "seam.bvh")
         assert saved.n_frames == screen.result.n_frames
@@ -204,7 +204,7 @@ async def test_transition_says_what_is_missing(archive, monkeypatch):
     without_optional_plugins(monkeypatch)
     app = MocaptermApp(archive, scan_on_start=False)
     async with app.run_test(size=(80, 24)) as pilot:
-        await pilot.press("3", "f", "p", "s")
+        await pilot.press("3", "g", "p", "e")
         await pilot.pause(0.1)
         assert "needs the synthesis plugin" in text_of(app.screen.query_one("#trans-state"))
         assert app.is_running
@@ -298,7 +298,7 @@ async def test_transition_with_the_installed_synthesis(archive):
         await pilot.pause(0.2)
         screen = app.screen
         assert screen.query_one("#method").value == "crossfade"
-        await pilot.press("f")
+        await pilot.press("g")
         await settle(app, pilot, 0.3)
         assert screen.query_one("#candidates").row_count == 5
         costs = [c.cost for c in screen.candidates]
@@ -309,5 +309,5 @@ async def test_transition_with_the_installed_synthesis(archive):
         assert "seam jerk ratio" in text_of(screen.query_one("#trans-state"))
         view = screen.query_one(MotionView)
         assert 0 < view.frame <= screen.candidates[0].frame_a
-        await answer(app, pilot, "s", "joined.bvh")
+        await answer(app, pilot, "e", "joined.bvh")
         assert io.load(archive / "joined.bvh").n_frames == screen.result.n_frames

@@ -35,9 +35,11 @@ def candidate_row(c) -> dict:
 
 class TransitionScreen(Screen):
     BINDINGS = [
-        Binding("f", "find", "Find transitions"),
+        # As on the Compression screen, g runs and e writes: f and s belong to the seam's
+        # player (follow, orbit), whose keys win while it has the focus.
+        Binding("g", "find", "Find transitions"),
         Binding("p", "preview", "Preview seam"),
-        Binding("s", "save", "Save result"),
+        Binding("e", "save", "Save result"),
     ]
 
     def __init__(self):
@@ -89,7 +91,7 @@ class TransitionScreen(Screen):
         missing = self.functions if isinstance(self.functions, Missing) else None
         state.set_class(bool(missing), "needs-plugin")
         state.update(f"{missing}. Install it, then reopen mocapterm." if missing else
-                     text or "choose A and B, then f finds the best transitions")
+                     text or "choose A and B, then g finds the best transitions")
 
     def _fill_a(self) -> None:
         chosen = [c for c in self.app.selection if c.kind == "skeleton" and not c.error]
@@ -157,13 +159,13 @@ class TransitionScreen(Screen):
             cost = row["cost"]
             table.add_row(str(i), str(row["frame_a"]), str(row["frame_b"]), str(row["window"] or ""),
                           f"{cost:.4g}" if isinstance(cost, (int, float)) else str(cost))
-        self._state(f"{len(found)} candidates for {a.name} → {b.name} · p previews, s saves")
+        self._state(f"{len(found)} candidates for {a.name} → {b.name} · p previews, e saves")
         if found:
             table.focus()
 
     def action_preview(self) -> None:
         if not self.candidates:
-            self.notify("no candidates yet (f finds them)", severity="warning")
+            self.notify("no candidates yet (g finds them)", severity="warning")
             return
         row = self.query_one("#candidates", DataTable).cursor_row
         a, b = self._pair()
@@ -190,7 +192,7 @@ class TransitionScreen(Screen):
         if pane.view is not None and window:
             pane.view.action_seek(max(0, int(window[0]) - int(motion.fps * SEAM_LEAD_S)))
         shown = seam_summary(field(report, "metrics", default=None) or {})
-        self._state(f"result: {motion.n_frames} frames{' · ' + shown if shown else ''} · s saves it")
+        self._state(f"result: {motion.n_frames} frames{' · ' + shown if shown else ''} · e saves it")
 
     def action_save(self) -> None:
         if self.result is None:
