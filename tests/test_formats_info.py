@@ -128,3 +128,64 @@ def test_trc_rows_counted_beyond_the_sample(tmp_path, edit):
         lines[500] += b"\t1\t2\t3"
     path.write_bytes(b"\n".join(lines))
     check_info(io.format_named("trc"), path)
+
+
+# --- complexity: no metadata path loops over frames ------------------------------------------
+
+def _acl_clip(n: int) -> bytes:
+    """Three bones; the root moves, the arm's rows are the same text, the hand's the same
+    numbers in other text (so its block is read as numbers)."""
+    rows = lambda fmt: " ".join(fmt.format(i) for i in range(n))  # noqa: E731
+    return (b'version = 5\nclip = { name = "t" num_samples = %d sample_rate = 30 }\n' % n + b"""
+bones = [ { name = "root" parent = "" } { name = "arm" parent = "root" }
+          { name = "hand" parent = "arm" } ]
+tracks = [
+  { name = "root" rotations = [ """ + rows("[ 0, 0, 0, 1 ]").encode() + b""" ]
+    translations = [ """ + rows("[ 0, {0}, 0 ]").encode() + b""" ] }
+  { name = "arm" translations = [ """ + rows("[ 0, 10, 0 ]").encode() + b""" ] }
+  { name = "hand" translations = [ """ + " ".join(
+        "[ 0, 5, 0 ]" if i % 2 else "[ 0, 5.0, 0 ]" for i in range(n)).encode() + b""" ] }
+]
+""")
+
+
+def _flat_info(tmp_path, name: str, content, small: int = 300, large: int = 6000):
+    from .complexity import assert_flat
+
+    def make(n):
+        path = tmp_path / f"{n}{name}"
+        path.write_bytes(content(n))
+        return path
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        assert_flat(make, lambda p: io.info(p), small=small, large=large, slack=40)
+
+
+def test_acl_info_calls_do_not_grow_with_the_samples(tmp_path):
+    _flat_info(tmp_path, ".acl.sjson", _acl_clip)
+    info = io.info(tmp_path / "300.acl.sjson")
+    assert (info.frames, info.channels) == (300, 6 + 3 + 3)
+
+
+def test_amc_info_calls_do_not_grow_with_the_frames(tmp_path, corpus):
+    import shutil
+    frame = (corpus / "asfamc" / "zombie.amc").read_bytes().split(b"\n2\n")[0].split(b"\n1\n", 1)[1]
+    head = b":FULLY-SPECIFIED\n:DEGREES\n"
+    for n in (300, 6000):
+        shutil.copyfile(corpus / "asfamc" / "zombie.asf", tmp_path / f"{n}.asf")
+    _flat_info(tmp_path, ".amc", lambda n: head + b"".join(b"%d\n%s\n" % (i + 1, frame) for i in range(n)))
+    assert io.info(tmp_path / "6000.amc").frames == 6000
+
+
+def test_trc_info_calls_do_not_grow_with_the_rows(tmp_path):
+    path = _long_trc(tmp_path, 1000)
+    lines = path.read_bytes().split(b"\n")
+    head, rows = lines[:6], [ln for ln in lines[6:] if ln.strip()]
+
+    def content(n):
+        body = [b"\t".join([b"%d" % (i + 1)] + row.split(b"\t")[1:]) for i, row in
+                enumerate(rows * (n // len(rows) + 1))][:n]
+        return b"\n".join(head + body) + b"\n"
+    _flat_info(tmp_path, ".trc", content, small=1000, large=20000)
+    with pytest.warns(MocaptermWarning, match="the header says 1000 frames, the file holds 20000"):
+        assert io.info(tmp_path / "20000.trc").frames == 20000
