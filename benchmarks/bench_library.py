@@ -144,7 +144,7 @@ def run(tmp: Path, sources: list[Path], n: int):
     mean_size = sum(p.stat().st_size for p in sources) / len(sources)
     print(f"archive: {n} files from {len(sources)} corpus files (mean {mean_size / 1e6:.2f} MB), "
           f"{os.cpu_count()} cores")
-    print("one probe (hash + metadata-only read) per format, in-process:")
+    print("one probe (hash + metadata-only read) per format, in-process, CPU time, best of 3:")
     for fmt, (count, ms) in probe_costs(sources).items():
         print(f"  {fmt:10s} {count:3d} files  {ms:7.2f} ms a file")
 
