@@ -80,6 +80,7 @@ def test_acl_read_info_reads_rows_only_where_needed(tmp_path):
 @pytest.mark.parametrize("old,new,expected", [
     (b"[ 0, 1, 0 ] [ 0, 2, 0 ] ]", b"[ 0, 2, 0 ] ]", "has 2 samples"),
     (b"[ [ 0, 10, 0 ]", b"[ [ 0, 10 ]", "expected 3 values"),
+    (b"[ 0, 1e1, 0 ]", b"[ 0, 1e1 ]", "expected 3 numbers in this array, found 2"),   # row 3
 ])
 def test_acl_read_info_rejects_what_it_can_see(tmp_path, old, new, expected):
     path = tmp_path / "t.acl.sjson"

@@ -140,11 +140,23 @@ class RowsText:
 
     def values(self) -> np.ndarray:
         """The rows as a [rows, width] matrix (FormatError at a bad row)."""
-        p = _Parser(self.text, self.path, lazy_rows=True)     # lines counted only for an error
         m = _NUMBER_ROWS.match(self.text, self.start)
-        if not m or m.end() != self.end:
-            raise p.error("expected an array of number arrays", self.start)
-        return p.number_rows(m).values
+        values = _rows_matrix(m.group()) if m and m.end() == self.end else None
+        if values is None:          # lines are counted only here, for the error
+            p = _Parser(self.text, self.path)
+            raise p.bad_row(m, _ROW.findall(m.group(), 1)) if m else \
+                p.error("expected an array of number arrays", self.start)
+        return values
+
+
+def _rows_matrix(block: bytes) -> np.ndarray | None:
+    """A block of number arrays as a [rows, width] matrix; None where a row is not numbers
+    or not as wide as the others."""
+    rows = _ROW.findall(block, 1)
+    values, n_rows, cols, err = parse_floats(b"\n".join(rows).replace(b",", b" "))
+    if err >= 0 or n_rows != len(rows) or cols <= 0:
+        return None
+    return np.asarray(values, dtype=np.float64).reshape(n_rows, cols)
 
 
 def _count(text: bytes, start: int, end: int, byte: int) -> int:
@@ -320,14 +332,12 @@ class _Parser:
         return RowsText(t, start, end, opens - 1, start, self.lines, self.path)
 
     def number_rows(self, m: re.Match) -> NumberRows:
-        line = self.mark(m.start())         # an offset in a lazy parse (RowsText.values only)
-        rows = _ROW.findall(m.group(), 1)
-        flat = b"\n".join(rows).replace(b",", b" ")
-        values, n_rows, cols, err = parse_floats(flat)
-        if err >= 0 or n_rows != len(rows) or cols <= 0:
-            raise self.bad_row(m, rows)
+        line = self.line(m.start())
+        values = _rows_matrix(m.group())
+        if values is None:
+            raise self.bad_row(m, _ROW.findall(m.group(), 1))
         self.pos = m.end()
-        return NumberRows(np.asarray(values, dtype=np.float64).reshape(n_rows, cols), line)
+        return NumberRows(values, line)
 
     def bad_row(self, m: re.Match, rows: list[bytes]) -> FormatError:
         """The first row of a number block that is empty, not numbers, or of another width."""
