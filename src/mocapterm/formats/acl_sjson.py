@@ -228,9 +228,9 @@ def read_acl(path) -> Motion:
 
 def read_acl_info(path) -> ClipInfo:
     """What a full read reports, without reading the samples: the tracks are located by byte
-    scans (their row counts checked); only the first translation of each bone (the rest pose,
-    hence the height) is read, and a bone's translations are read in full only where their
-    rows differ as text (is it animated: a position channel)."""
+    searches (their row counts checked); of each bone's translations the first two rows are
+    read (the first is the rest pose, hence the height; two that differ make a position
+    channel), and all of them only where the rows differ as text but those two agree."""
     with open(path, "rb") as f:
         raw = f.read()
     doc = sjson.parse(raw, path, lazy_rows=True)
@@ -251,7 +251,7 @@ def read_acl_info(path) -> ClipInfo:
 
 def _translation_summary(doc: sjson.SObject, index: dict[str, int], n: int, path):
     """(first-sample translations [J, 3], animated-translation flags [J]) of the tracks,
-    checking each track's sample count and width as _tracks does."""
+    checking each track's sample count as _tracks does (not the rotations' lengths)."""
     offsets, moving = np.zeros((len(index), 3)), np.zeros(len(index), bool)
     tracks = doc.get("tracks", [])
     if not isinstance(tracks, list) or isinstance(tracks, sjson.NumberRows):
