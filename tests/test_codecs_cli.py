@@ -80,3 +80,18 @@ def test_report_api_cancels(corpus):
         cancel.set()
     rows = run_report([corpus / "acl"], ["lossless"], progress=progress, cancel=cancel)
     assert len(rows) == 1 and seen == [1]
+
+
+def test_report_table_fits_80_columns(corpus, tmp_path, monkeypatch):
+    monkeypatch.setenv("COLUMNS", "80")
+    bad = tmp_path / "bad.bvh"
+    bad.write_text("HIERARCHY\nROOT x {\n")
+    r = run("report", "--codec", "lossless", corpus / "acl" / "81_16.acl.sjson", bad)
+    assert r.exit_code == 1                              # one file failed
+    lines = r.stdout.splitlines()
+    assert max(len(line.rstrip()) for line in lines) <= 80, r.stdout
+    assert any(line.endswith("81_16.acl.sjson") for line in lines) and "TOTAL" in lines
+    words = " ".join(r.stdout.split())                  # long lines wrap at 80
+    assert "lossless: " in words and "bad.bvh:3: missing '}'" in words
+    row = next(line for line in lines if line.startswith("lossless "))
+    assert row.split()[1] == "2"                         # frames of 81_16, then the ratio

@@ -159,22 +159,46 @@ def report(paths, codec_names, fmt, max_error, param_items, jobs):
         sys.exit(1)
 
 
+_REPORT_COLUMNS = (("codec", 8), ("frames", 6), ("ratio\nACL", 6), ("bits/\njnt·smp", 7),
+                   ("max\ncm", 7), ("p99\ncm", 7), ("<0.01\ncm", 5), ("encode\ns", 6),
+                   ("decode\ns", 6))
+
+
 def _print_rows(rows):
-    from rich.console import Console
+    """The rows legible at 80 columns: each file's name on a line of its own over its codecs'
+    rows, in columns of fixed widths (the channel ratio is in --json, --csv, --markdown)."""
+    import itertools
+    import os
+    from rich.console import Console, Group
+    from rich.text import Text
+    paths = [r.path for r in rows if os.path.sep in r.path]
+    base = os.path.dirname(os.path.commonprefix(paths)) if paths else ""
+    base = "" if base == os.path.dirname(base) else base        # nothing shared but the root
+    parts = [_report_table(header=True)]
+    for path, group in itertools.groupby(rows, key=lambda r: r.path):
+        parts.append(Text(os.path.relpath(path, base) if base and os.path.sep in path else path,
+                          style="bold"))
+        table, errors = _report_table(header=False), []
+        for r in group:
+            if r.error:
+                errors.append(Text(f"{r.codec}: {r.error}", style="red"))
+                continue
+            table.add_row(r.codec, str(r.frames), f"{r.ratio_acl:.1f}", f"{r.bits_per_joint_sample:.1f}",
+                          f"{r.max_error_cm:.4f}", f"{r.p99_error_cm:.4f}",
+                          f"{100 * r.share_under_0_01cm:.0f}%", f"{r.encode_s:.2f}", f"{r.decode_s:.3f}")
+        parts += [table, *errors]
+    Console().print(Group(*parts))
+
+
+def _report_table(header: bool):
+    """One file's rows (or, with ``header``, only the header); fixed widths keep the tables
+    of successive files aligned."""
     from rich.table import Table
-    table = Table(show_edge=False, header_style="bold")
-    cols = ("file", "codec", "frames", "ratio (ACL)", "ratio (channels)", "bits/joint/sample",
-            "max cm", "p99 cm", "< 0.01 cm", "encode s", "decode s")
-    for c in cols:
-        table.add_column(c, justify="left" if c in ("file", "codec") else "right")
-    for r in rows:
-        if r.error:
-            table.add_row(r.path, r.codec, "[red]error[/red]", r.error, *[""] * 7)
-            continue
-        table.add_row(r.path, r.codec, str(r.frames), f"{r.ratio_acl:.2f}", f"{r.ratio_channels:.2f}",
-                      f"{r.bits_per_joint_sample:.2f}", f"{r.max_error_cm:.4f}", f"{r.p99_error_cm:.4f}",
-                      f"{100 * r.share_under_0_01cm:.1f}%", f"{r.encode_s:.3f}", f"{r.decode_s:.3f}")
-    Console().print(table)
+    table = Table(box=None, show_header=header, header_style="bold", pad_edge=False)
+    for title, width in _REPORT_COLUMNS:
+        table.add_column(title, justify="left" if title == "codec" else "right", width=width,
+                         no_wrap=title != "codec" or not header)
+    return table
 
 
 @hookimpl
