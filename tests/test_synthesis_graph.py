@@ -170,3 +170,22 @@ def test_fuzzed_graph_files_raise_only_format_errors(built, tmp_path):
             except MocaptermError as exc:            # pragma: no cover - must be a FormatError
                 pytest.fail(f"{type(exc).__name__}: {exc}")
             assert time.monotonic() - start < 10
+
+
+def test_transitions_between_clips_are_not_crowded_out_by_loops_within_one():
+    # A clip's many cheap self-transitions must not claim every cut point first: the four
+    # Bandai clips have transitions both ways under 40 cm, so all four must stay connected.
+    clips = [mocapterm.load(p) for p in BANDAI]
+    g = G.build_graph(clips, [str(p) for p in BANDAI], threshold_cm=40.0)
+    assert {n.clip for n in g.nodes} == set(range(len(BANDAI)))
+    crossing = {(g.nodes[e.src].clip, g.nodes[e.dst].clip) for e in g.edges
+                if e.transition and g.nodes[e.src].clip != g.nodes[e.dst].clip}
+    assert len(crossing) >= len(BANDAI)
+
+
+def test_walks_last_what_was_asked_whatever_windows_the_seams_get(built):
+    # Re-chosen (auto) windows move the seams; the walk must still end at the asked length.
+    g, _, clips = built
+    for seed in range(4):
+        motion, report = G.walk_graph(g, 8.0, seed=seed, clips=clips)
+        assert motion.n_frames == report["frames"] == round(8.0 * g.fps), seed

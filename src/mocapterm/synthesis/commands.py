@@ -223,6 +223,10 @@ def graph_build(paths, output, threshold, window, per_pair, as_json):
     else:
         click.echo(f"{output}: {summary['nodes']} nodes, {summary['transitions']} transitions over "
                    f"{len(summary['clips_kept'])} of {len(files)} clips", err=True)
+        left_out = sorted({p.name for p in files} - set(summary["clips_kept"]))
+        if left_out:
+            click.echo(f"  left out (no way in and back out under {threshold:g} cm; a higher "
+                       f"--threshold joins them): {', '.join(left_out)}", err=True)
 
 
 @graph.command("walk")

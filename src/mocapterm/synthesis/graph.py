@@ -212,7 +212,7 @@ def _cut_points(found, n_frames: list[int], min_node: int):
     their clips at least min_node long; returns (accepted transitions, cuts per clip)."""
     cuts = [{0, n} for n in n_frames]
     accepted = []
-    for (ca, cb, t) in sorted(found, key=lambda f: f[2].cost):
+    for (ca, cb, t) in _round_robin(found):
         exit_at, entry_at = t.frame_a, t.frame_b + t.window
 
         def ok(clip, frame):
@@ -225,6 +225,17 @@ def _cut_points(found, n_frames: list[int], min_node: int):
             cuts[cb].add(entry_at)
             accepted.append((ca, cb, t))
     return accepted, [sorted(c) for c in cuts]
+
+
+def _round_robin(found):
+    """Transitions in rounds: the best of every ordered pair of clips, then every pair's
+    second best, and so on. Taking them by cost alone lets a clip's many cheap transitions
+    into itself claim every cut point first and leave no room for the ones between clips."""
+    ranked, per_pair = [], {}
+    for f in sorted(found, key=lambda f: f[2].cost):
+        rank = per_pair[f[:2]] = per_pair.get(f[:2], -1) + 1
+        ranked.append((rank, f[2].cost, f))
+    return [f for *_, f in sorted(ranked, key=lambda r: r[:2])]
 
 
 def largest_scc(n: int, edges: list[tuple[int, int]]) -> set[int]:
@@ -400,17 +411,22 @@ def walk_graph(graph: MotionGraph, seconds: float, *, seed: int | None = None,
             sequence.append(graph.nodes[edge.dst].clip)
     seq_clips = [clips[c] for c in sequence]
     first = graph.nodes[start].start
-    last_node = graph.nodes[graph.edges[walk[-1]].dst] if walk else graph.nodes[start]
-    entry = transitions[-1].frame_b + transitions[-1].window if transitions else first
-    consumed = _frames_before_last(graph, start, walk)
-    stop = min(last_node.end, entry + max(0, int(math.ceil(seconds * graph.fps)) - consumed))
-    stop = max(stop, entry)
+    last_end = (graph.nodes[graph.edges[walk[-1]].dst] if walk else graph.nodes[start]).end
+    wanted = int(math.ceil(seconds * graph.fps))
+    stop = _stop_frame(transitions, first, last_end, wanted)
     judge = Judge(seq_clips, foot_joints(seq_clips[0].skeleton))
     if window == "auto" and transitions:
         transitions = auto_windows(seq_clips, transitions, first, stop, method, judge)
     elif window not in (None, "auto"):
         transitions = [resized(t, window, graph.fps, seq_clips[n].n_frames, seq_clips[n + 1].n_frames)
                        for n, t in enumerate(transitions)]
+    # New windows move the seams: if the walk now reaches its length before the last
+    # transitions, drop them and play on in the clip it is in.
+    while transitions and _last_segment(transitions, first)[0] >= wanted:
+        transitions, seq_clips, sequence = transitions[:-1], seq_clips[:-1], sequence[:-1]
+        last_end = seq_clips[-1].n_frames
+    stop = _stop_frame(transitions, first, last_end, wanted)
+    judge = Judge(seq_clips, foot_joints(seq_clips[0].skeleton))
     stitched = stitch(seq_clips, transitions, first, stop, method)
     motion, seams = judge.finish(stitched, transitions, method, cleanup=cleanup)
     report = {"graph_nodes": len(graph.nodes), "start_node": start, "edges": walk,
@@ -420,15 +436,20 @@ def walk_graph(graph: MotionGraph, seconds: float, *, seed: int | None = None,
     return motion, report
 
 
-def _frames_before_last(graph: MotionGraph, start: int, walk: list[int]) -> int:
-    """Output frames produced before the last clip's segment starts."""
-    total, seg_start = 0, graph.nodes[start].start
-    for e in walk:
-        edge = graph.edges[e]
-        if edge.transition is not None:
-            total += (edge.transition.frame_a - seg_start) + edge.transition.window
-            seg_start = edge.transition.frame_b + edge.transition.window
-    return total
+def _last_segment(transitions: list[Candidate], first: int) -> tuple[int, int]:
+    """(output frames before the last clip's segment, the frame that segment starts at)."""
+    before_last, seg_start = 0, first
+    for t in transitions:
+        before_last += (t.frame_a - seg_start) + t.window
+        seg_start = t.frame_b + t.window
+    return before_last, seg_start
+
+
+def _stop_frame(transitions: list[Candidate], first: int, last_end: int, wanted: int) -> int:
+    """Frame of the last clip where the walk ends so that it lasts `wanted` frames (or the end
+    of its last node, if that comes first)."""
+    before_last, seg_start = _last_segment(transitions, first)
+    return max(seg_start, min(last_end, seg_start + max(0, wanted - before_last)))
 
 
 def _load_graph_clips(graph: MotionGraph, loader=None) -> list[Motion]:
