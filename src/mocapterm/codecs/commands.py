@@ -5,6 +5,7 @@ Added to the ``mocapterm`` group through the ``register_commands`` hook like any
 
 from __future__ import annotations
 
+import os
 import re
 import sys
 from pathlib import Path
@@ -130,8 +131,8 @@ def decompress(source, output, to_format, frames):
 @click.option("--markdown", "fmt", flag_value="markdown", help="A Markdown table.")
 @click.option("--max-error", help="Error bound for error-bounded codecs, e.g. 0.01cm.")
 @click.option("--param", "param_items", multiple=True, help="[codec.]key=value (repeatable).")
-@click.option("--jobs", type=click.IntRange(1, 64), default=1, show_default=True,
-              help="Worker processes.")
+@click.option("--jobs", type=click.IntRange(0, 64), default=0,
+              help="Worker processes (default 0: one per CPU core).")
 def report(paths, codec_names, fmt, max_error, param_items, jobs):
     """Ratios, sizes, errors and times of codecs on motion files, each and in total."""
     from . import codec_names as installed, get_codec
@@ -142,7 +143,7 @@ def report(paths, codec_names, fmt, max_error, param_items, jobs):
         get_codec(c).resolve(params[c])               # bad values fail before any work
     with _progress() as bar:
         task = bar.add_task("measuring", total=None)
-        rows = run_report(paths, names, params, jobs=jobs,
+        rows = run_report(paths, names, params, jobs=jobs or os.cpu_count() or 1,
                           progress=lambda done, total, row: bar.update(task, completed=done, total=total))
     if not rows:
         raise UsageError("no motion files found")
