@@ -10,6 +10,7 @@ from .conftest import corpus_files
 from mocapterm import FormatError, io
 from mocapterm.core.markers import Markers
 from mocapterm.formats.c3d import read_c3d, read_c3d_info, write_c3d
+from mocapterm.formats.c3d_params import read_parameters
 
 EB015 = ["sample01__Eb015pi.c3d", "sample01__Eb015pr.c3d", "sample01__Eb015sr.c3d",
          "sample01__Eb015vr.c3d"]
@@ -17,6 +18,7 @@ EB015 = ["sample01__Eb015pi.c3d", "sample01__Eb015pr.c3d", "sample01__Eb015sr.c3
 EXPECTED = {
     "others__Gait.c3d": (487, 33, 100.0, "mm"),
     "others__MyCube.c3d": (1, 14, 50.0, "mm"),
+    "others__mocap36.c3d": (1380, 36, 100.0, "mm"),
     "sample02__pc_int.c3d": (89, 36, 50.0, "mm"),
     "sample13__Dance.c3d": (499, 40, 65.0533447265625, "mm"),
     "sample13__golfswing.c3d": (514, 29, 107.5268783569336, "mm"),
@@ -95,10 +97,83 @@ def test_known_bad_phoenix_files_read_with_warnings(corpus):
         assert data.meta["analog"]["channels"] > 0
 
 
-def test_broken_parameter_section_is_one_clear_error(corpus):
+def _repaired_mocap36(corpus, tmp_path):
+    """mocap36.c3d with the description length byte OptiTrack left out of POINT:LABELS put
+    back (at byte 1535, its next-offset one longer), a padding zero of the parameter section
+    dropped so the data block stays where it was: a file the c3d package reads."""
+    raw = bytearray((corpus / "c3d" / "others__mocap36.c3d").read_bytes())
+    labels_offset_field = 0x275
+    assert raw[labels_offset_field - 6:labels_offset_field] == b"LABELS"
+    offset = int.from_bytes(raw[labels_offset_field:labels_offset_field + 2], "little")
+    assert labels_offset_field + offset == 1535
+    raw[labels_offset_field:labels_offset_field + 2] = (offset + 1).to_bytes(2, "little")
+    data_start = (raw[16] + 256 * raw[17] - 1) * 512
+    assert raw[data_start - 1] == 0
+    fixed = raw[:1535] + b"\0" + raw[1535:data_start - 1] + raw[data_start:]
+    path = tmp_path / "mocap36_fixed.c3d"
+    path.write_bytes(bytes(fixed))
+    return path
+
+
+def test_mocap36_missing_description_byte_is_read(corpus, tmp_path):
+    data = io.load(corpus / "c3d" / "others__mocap36.c3d")
+    assert data.names[0] == "Skeleton_Hip2" and data.names[-1] == "Skeleton_RFoot2"
+    assert "warnings" not in data.meta      # the next-offset is right: nothing to warn of
+    ref = _reference(_repaired_mocap36(corpus, tmp_path))
+    assert np.allclose(data.positions, ref, atol=1e-3, rtol=1e-6, equal_nan=True)
+    assert 1500 < data.height() < 1900 and data.up_axis == "z"
+
+
+def _eb015(corpus) -> bytearray:
+    return bytearray((corpus / "c3d" / "sample01__Eb015pr.c3d").read_bytes())
+
+
+def _record_offset(corpus, key: str) -> int:
+    """Where the record of parameter `key` starts in Eb015pr.c3d."""
+    path = corpus / "c3d" / "sample01__Eb015pr.c3d"
+    with open(path, "rb") as f:
+        return read_parameters(f, path, path.stat().st_size).get(key).offset
+
+
+def test_a_bad_next_offset_falls_back_to_the_records_length(corpus, tmp_path):
+    raw = _eb015(corpus)
+    at = _record_offset(corpus, "POINT:USED")
+    raw[at + 6:at + 8] = (30000).to_bytes(2, "little")   # far past the section
+    path = tmp_path / "bad_offset.c3d"
+    path.write_bytes(bytes(raw))
+    data = io.load(path)
+    assert any(f"byte {at + 6}: next-record offset 30000" in w for w in data.meta["warnings"])
+    ref = read_c3d(corpus / "c3d" / "sample01__Eb015pr.c3d")
+    assert data.names == ref.names
+    assert np.array_equal(data.positions, ref.positions, equal_nan=True)
+
+
+def test_a_corrupt_record_keeps_the_parameters_before_it(corpus, tmp_path):
+    raw = _eb015(corpus)
+    at = _record_offset(corpus, "POINT:LABELS")
+    raw[at + 10] = 7                                       # no such parameter type
+    path = tmp_path / "bad_type.c3d"
+    path.write_bytes(bytes(raw))
+    data = io.load(path)
+    assert any(f"byte {at}: parameter record LABELS (type 7" in w for w in data.meta["warnings"])
+    ref = read_c3d(corpus / "c3d" / "sample01__Eb015pr.c3d")
+    assert data.names[0] == "M1" and data.positions.shape == ref.positions.shape
+    assert np.array_equal(data.positions, ref.positions, equal_nan=True)
+
+
+@pytest.mark.parametrize("byte, value, message", [
+    (0, 0, "parameter section at block 0"),
+    (0, 200, "unknown processor type 67 in the parameter header at block 200"),
+    (512 + 3, 99, "unknown processor type 99"),
+])
+def test_a_corrupt_header_is_one_clear_error(corpus, tmp_path, byte, value, message):
+    raw = _eb015(corpus)
+    raw[byte] = value
+    path = tmp_path / "bad.c3d"
+    path.write_bytes(bytes(raw))
     with pytest.raises(FormatError) as e:
-        io.load(corpus / "c3d" / "others__mocap36.c3d")
-    assert e.value.offset is not None and "parameter section" in e.value.message
+        io.load(path)
+    assert e.value.offset is not None and message in e.value.message
     assert "\n" not in str(e.value)
 
 

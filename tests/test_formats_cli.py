@@ -77,7 +77,7 @@ def test_validate_prints_one_line_a_bad_file(corpus):
     errors = [ln for ln in result.output.splitlines() if ln and ": warning: " not in ln
               and not ln.endswith(" bad")]
     names = {ln.split(":")[0].rsplit("/", 1)[-1] for ln in errors}
-    assert {"Empty.trc", "Truncated.trc", "others__mocap36.c3d", "02_01.amc"} <= names
+    assert {"Empty.trc", "Truncated.trc", "02_01.amc"} <= names
     assert "Traceback" not in result.output
 
 

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from mocapterm import MocaptermError
+from mocapterm.errors import MocaptermWarning
 from mocapterm.io import format_named
 from mocapterm.testing import time_limit
 
@@ -88,20 +89,23 @@ def binary_mutations(raw: bytes, rng: np.random.Generator, n: int):
         yield bytes(b)
 
 
-def _read_all(fmt_name: str, blobs, tmp_path, suffix: str, extra=None) -> int:
+def _read_all(fmt_name: str, blobs, tmp_path, suffix: str, extra=None, noticed=False) -> int:
+    """Reads that failed with the project's error (with `noticed`, also those that warned)."""
     fmt = format_named(fmt_name)
     target = tmp_path / f"fuzz{suffix}"
     failures = 0
     for blob in blobs:
         target.write_bytes(blob)
-        with warnings.catch_warnings(), time_limit(SECONDS_PER_READ, "a fuzzed read"):
-            warnings.simplefilter("ignore")
+        with warnings.catch_warnings(record=True) as caught, time_limit(SECONDS_PER_READ, "a fuzzed read"):
+            warnings.simplefilter("always")
             try:
                 fmt.read(target, **(extra or {}))
                 fmt.read_info(target) if fmt_name != "amc" else None
             except MocaptermError as exc:
                 failures += 1
                 assert "\n" not in str(exc) and str(target) in str(exc)
+            else:
+                failures += noticed and any(issubclass(w.category, MocaptermWarning) for w in caught)
     return failures
 
 
@@ -122,8 +126,9 @@ def test_text_readers(corpus, tmp_path, fmt_name, rel):
 def test_c3d_reader(corpus, tmp_path, rel):
     raw = (corpus / rel).read_bytes()
     rng = np.random.default_rng(zlib.crc32(rel.encode()))
-    failures = _read_all("c3d", binary_mutations(raw, rng, 60), tmp_path, ".c3d")
-    assert failures > 5
+    # the reader tolerates much (a bad record keeps the header's points): a warning counts
+    noticed = _read_all("c3d", binary_mutations(raw, rng, 60), tmp_path, ".c3d", noticed=True)
+    assert noticed > 5
 
 
 def test_asf_mutations_through_the_amc(corpus, tmp_path):

@@ -1,23 +1,20 @@
-"""C3D (biomechanics 3D points), read and write, through the pure-Python ``c3d`` package.
+"""C3D (biomechanics 3D points), read and write.
 
-The package parses the header and the parameter section for all three processor types
-(Intel, DEC, SGI/MIPS: ezc3d 1.7 refuses SGI files and the PhoeniX files with float
-ANALOG:OFFSET). Its frame reader is a Python loop a frame, so the data block is decoded
-here in one numpy pass with the package's own types and DEC conversion. Points become
-Markers: a point whose residual word is negative (or whose coordinates are not finite) is
-a gap; labels from POINT:LABELS (LABELS2...), rate from POINT:RATE, unit from POINT:UNITS,
-up axis from POINT:Y_SCREEN. Analog channels are not read (their count, rate and labels
-go to meta["analog"]).
+The header and parameter section are parsed by ``c3d_params`` (all three processor types,
+tolerant of real writers' deviations); the data block is decoded here in one numpy pass.
+Points become Markers: a point whose residual word is negative (or whose coordinates are
+not finite) is a gap; labels from POINT:LABELS (LABELS2...), rate from POINT:RATE, unit
+from POINT:UNITS, up axis from POINT:Y_SCREEN. Analog channels are not read (their count,
+rate and labels go to meta["analog"]).
 
 Tolerated, with a warning: no parameter section (labels M1.., unit inferred from the
 height), POINT:DATA_START disagreeing with the header (the header wins), fewer frames in
 the file than the header says (what is there is read), missing or repeated labels.
-Writing uses the package's writer: Intel floating point, no analog channels.
+Writing uses the pure-Python ``c3d`` package's writer: Intel floating point, no analog.
 """
 
 from __future__ import annotations
 
-import contextlib
 import os
 import warnings
 
@@ -29,10 +26,9 @@ from ..errors import FormatError, MocaptermWarning
 from ..info import ClipInfo
 from ..plugins import hookimpl
 from .base import FormatPlugin
+from .c3d_params import BLOCK, C3D_KEY, C3DParameters, dec_to_ieee, read_parameters
 from .naming import unique_names
 
-C3D_KEY = 0x50              # byte 1 of every C3D file
-BLOCK = 512
 _INFO_SAMPLE_FRAMES = 256   # frames read by read_info for the height and the up axis
 _WRITE_UNITS = ("m", "cm", "mm")
 
@@ -43,41 +39,42 @@ def _c3d():
 
 
 class _Layout:
-    """Where the points are and how they are encoded, from the header and parameters."""
+    """Where the points are and how they are encoded, from the header and parameters
+    (a parameter, when present, wins over its header field, as the spec says)."""
 
-    def __init__(self, reader, path, size: int):
+    def __init__(self, params: C3DParameters, path, size: int):
+        header = params.header
         self.path = path
-        self.points = int(reader.point_used)
-        self.scale = float(reader.point_scale)
+        self.points = int(params.number("POINT:USED", header.points, unsigned=True))
+        self.scale = float(params.number("POINT:SCALE", header.scale))
         self.is_float = self.scale < 0
         self.word = 4 if self.is_float else 2
-        self.processor = str(reader.proc_type)          # "INTEL", "DEC" or "MIPS"
+        self.processor = params.processor                 # "INTEL", "DEC" or "MIPS"
         self.is_dec = self.processor == "DEC"
         big = self.processor == "MIPS"
         self.dtype = np.dtype((">" if big else "<") + ("f4" if self.is_float else "i2"))
-        self.analog_words = int(reader.analog_used) * int(reader.analog_per_frame) if reader.analog_used else 0
-        self.frame_words = 4 * self.points + self.analog_words
-        self.data_offset = (int(reader.header.data_block) - 1) * BLOCK
-        self.fps = float(reader.point_rate)
+        self.fps = float(params.number("POINT:RATE", header.rate))
         if not (np.isfinite(self.fps) and self.fps > 0):
             raise FormatError(path, f"expected a positive point rate (POINT:RATE or the header), "
                                     f"found {self.fps:g}", offset=20)
+        self.analog_words = _analog_words(params, self.fps)
+        self.frame_words = 4 * self.points + self.analog_words
+        self.data_offset = (header.data_block - 1) * BLOCK
         if self.points <= 0 or self.data_offset < BLOCK:
             raise FormatError(path, f"no 3D points to read (POINT:USED {self.points}, data block "
-                                    f"{reader.header.data_block})", offset=2)
-        declared = max(0, int(reader.last_frame) - int(reader.first_frame) + 1)
+                                    f"{header.data_block})", offset=2)
+        self.first_frame, declared = _frame_range(params)
         available = max(0, size - self.data_offset) // (self.frame_words * self.word)
         if available < declared:
             warnings.warn(f"{path}: the header says {declared} frames, the file holds {available}; "
                           f"reading {available}", MocaptermWarning, stacklevel=3)
         self.frames = min(declared, available)
-        self.first_frame = int(reader.first_frame)
 
     def decode(self, raw: bytes, frames: int) -> np.ndarray:
         """Positions [frames, points, 3] with NaN gaps from the data block bytes."""
         n = frames * self.frame_words
         if self.is_float and self.is_dec:
-            words = _c3d().c3d.DEC_to_IEEE_BYTES(raw[:n * 4])
+            words = dec_to_ieee(raw[:n * 4])
         else:
             words = np.frombuffer(raw, dtype=self.dtype, count=n)
         block = words.reshape(frames, self.frame_words)[:, :4 * self.points]
@@ -94,62 +91,53 @@ class _Layout:
         return xyz
 
 
-@contextlib.contextmanager
-def _package_errors(f, path):
-    """Whatever the c3d package raises on a file it cannot parse becomes a FormatError at
-    the offset it had reached (it is a third-party parser: any exception means that)."""
-    try:
-        with warnings.catch_warnings():           # the package warns in its own words
-            warnings.filterwarnings("ignore", module=r"c3d(\.|$)")
-            yield
-    except (FormatError, Warning):         # ours, or a warning turned into an error (-W error)
-        raise
-    except Exception as exc:
-        raise FormatError(path, f"malformed header or parameter section ({_one_line(exc)}), "
-                                "expected the C3D parameter layout", offset=f.tell()) from None
+def _analog_words(params: C3DParameters, fps: float) -> int:
+    """Analog samples a frame: ANALOG:USED channels times the analog to point rate ratio,
+    else the header's count."""
+    used = params.number("ANALOG:USED", unsigned=True)
+    if used is None:
+        return params.header.analog_words
+    rate = params.number("ANALOG:RATE", params.header.analog_per_frame * fps)
+    return int(used) * int(rate / fps) if used else 0
 
 
-def _open_reader(f, path):
-    """The package's Reader on an open file."""
-    head = f.read(BLOCK)
-    if len(head) < BLOCK or head[1] != C3D_KEY:
-        raise FormatError(path, f"not a C3D file: expected a {BLOCK}-byte header whose byte 1 "
-                                f"is 0x{C3D_KEY:02x}", offset=1 if len(head) > 1 else 0)
-    f.seek(0)
-    return _c3d().Reader(f)
+def _frame_range(params: C3DParameters) -> tuple[int, int]:
+    """(first frame, frames declared): the header's 16-bit range, unless TRIAL:ACTUAL_*_FIELD
+    (two 16-bit words) or POINT:FRAMES / LONG_FRAMES say more (long captures overflow it)."""
+    header = params.header
+    first = header.first_frame
+    start, end = params.get("TRIAL:ACTUAL_START_FIELD"), params.get("TRIAL:ACTUAL_END_FIELD")
+    last = header.last_frame
+    if end is not None and end.type == 2 and len(end.data) >= 4:
+        last = max(last, _two_words(end))
+    if start is not None and start.type == 2 and len(start.data) >= 4:
+        first = _two_words(start)
+    declared = max(0, last - first + 1)
+    for key in ("POINT:LONG_FRAMES", "POINT:FRAMES"):
+        count = params.number(key, unsigned=True)
+        if count is not None and np.isfinite(count) and count > declared:
+            declared = int(count)
+    return first, declared
 
 
-def _one_line(exc: BaseException) -> str:
-    text = " ".join(str(exc).split())[:120]
-    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+def _two_words(param) -> int:
+    low, high = (int(v) % 65536 for v in param.numbers()[:2])
+    return low + 65536 * high
 
 
-def _labels(reader, n: int, path) -> list[str]:
+def _labels(params: C3DParameters, n: int, path) -> list[str]:
     labels: list[str] = []
     for key in ["POINT:LABELS"] + [f"POINT:LABELS{k}" for k in range(2, 100)]:
-        param = reader.get(key)
+        param = params.get(key)
         if param is None:
             break
-        try:
-            labels += [str(s).strip() for s in param.string_array]
-        except (ValueError, TypeError, UnicodeDecodeError):
-            break
+        labels += param.strings()
     return unique_names([labels[i] if i < len(labels) else "" for i in range(n)], path,
                         warn_missing=bool(labels))
 
 
-def _string(reader, key: str) -> str | None:
-    param = reader.get(key)
-    if param is None:
-        return None
-    try:
-        return param.string_value.replace("\x00", " ").strip()
-    except (ValueError, TypeError, UnicodeDecodeError):
-        return None
-
-
-def _units_of(reader, path) -> str:
-    text = _string(reader, "POINT:UNITS")
+def _units_of(params: C3DParameters, path) -> str:
+    text = params.text("POINT:UNITS")
     if not text:
         return "unknown"
     try:
@@ -160,54 +148,48 @@ def _units_of(reader, path) -> str:
         return "unknown"
 
 
-def _up_axis(reader) -> str | None:
-    text = (_string(reader, "POINT:Y_SCREEN") or "").upper()
+def _up_axis(params: C3DParameters) -> str | None:
+    text = (params.text("POINT:Y_SCREEN") or "").upper()
     return text[-1].lower() if text[-1:] in ("X", "Y", "Z") else None
 
 
-def _check_tolerated(reader, layout: _Layout, path) -> None:
-    if not list(reader.group_items()):
+def _check_tolerated(params: C3DParameters, layout: _Layout, path) -> None:
+    if not params.params:
         warnings.warn(f"{path}: no parameter section; labels M1.., rate {layout.fps:g} from the "
                       "header, unit inferred from the height", MocaptermWarning, stacklevel=3)
-    param = reader.get("POINT:DATA_START")
-    if param is not None:
-        try:
-            start = int(param.uint16_value)
-        except Exception:      # an unreadable DATA_START is only worth the warning below
-            start = None
-        if start != int(reader.header.data_block):
-            warnings.warn(f"{path}: POINT:DATA_START is {start}, the header says block "
-                          f"{reader.header.data_block}; reading from the header's",
-                          MocaptermWarning, stacklevel=3)
+    start = params.number("POINT:DATA_START", unsigned=True)
+    if start is not None and int(start) != params.header.data_block:
+        warnings.warn(f"{path}: POINT:DATA_START is {int(start)}, the header says block "
+                      f"{params.header.data_block}; reading from the header's",
+                      MocaptermWarning, stacklevel=3)
 
 
-def _analog_meta(reader) -> dict:
-    used = int(reader.analog_used or 0)
+def _analog_meta(params: C3DParameters, fps: float) -> dict:
+    used = int(params.number("ANALOG:USED", params.header.analog_words, unsigned=True))
     if not used:
         return {}
-    try:
-        labels = [str(s).strip() for s in reader.get("ANALOG:LABELS").string_array][:used]
-    except (AttributeError, ValueError, TypeError, UnicodeDecodeError):
-        labels = []
-    return {"analog": {"channels": used, "rate": float(reader.analog_rate), "labels": labels,
+    param = params.get("ANALOG:LABELS")
+    labels = param.strings()[:used] if param is not None else []
+    rate = params.number("ANALOG:RATE", params.header.analog_per_frame * fps)
+    return {"analog": {"channels": used, "rate": float(rate), "labels": labels,
                        "note": "analog samples are not read"}}
 
 
 def _read(path, max_frames: int | None = None) -> tuple[Markers, int]:
     size = os.path.getsize(path)
-    with open(path, "rb") as f, _package_errors(f, path):
-        reader = _open_reader(f, path)
-        layout = _Layout(reader, path, size)
-        _check_tolerated(reader, layout, path)
+    with open(path, "rb") as f:
+        params = read_parameters(f, path, size)
+        layout = _Layout(params, path, size)
+        _check_tolerated(params, layout, path)
         frames = layout.frames if max_frames is None else min(layout.frames, max_frames)
         f.seek(layout.data_offset)
         raw = f.read(frames * layout.frame_words * layout.word)
-        positions = layout.decode(raw, frames)
-        names = _labels(reader, layout.points, path)
-        units = _units_of(reader, path)
-        up = _up_axis(reader)
-        meta = {"first_frame": layout.first_frame, "c3d_processor": layout.processor,
-                **_analog_meta(reader)}
+    positions = layout.decode(raw, frames)
+    names = _labels(params, layout.points, path)
+    units = _units_of(params, path)
+    up = _up_axis(params)
+    meta = {"first_frame": layout.first_frame, "c3d_processor": layout.processor,
+            **_analog_meta(params, layout.fps)}
     if up is None:
         up = infer_up_axis(positions)
         meta["up_axis_inferred"] = True
