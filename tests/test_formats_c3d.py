@@ -26,6 +26,13 @@ EXPECTED = {
     "sample28__type1.C3D": (296, 28, 100.0, "mm"),
     **{name: (450, 26, 50.0, "mm") for name in EB015},
 }
+# The axis the body stands on, checked by eye on head and foot markers: POINT:Y_SCREEN's
+# everywhere except the PhoeniX files (their Y_SCREEN is the default +Z, the data X-up)
+# and the files without it (phasespace, type1: inferred).
+UP = {"others__Gait.c3d": "z", "others__MyCube.c3d": "z", "others__mocap36.c3d": "z",
+      "sample02__pc_int.c3d": "z", "sample13__Dance.c3d": "x", "sample13__golfswing.c3d": "x",
+      "sample20__phasespace_sample.c3d": "z", "sample28__type1.C3D": "y",
+      **{name: "z" for name in EB015}}
 READABLE = [p for p in corpus_files("c3d", "*.c3d", "*.C3D") if p.name != "others__mocap36.c3d"]
 
 
@@ -76,6 +83,17 @@ def test_labels_units_and_up_axis(corpus):
     data = read_c3d(corpus / "c3d" / "sample01__Eb015pr.c3d")
     assert data.names[:3] == ["RFT1", "RFT2", "RFT3"] and data.up_axis == "z"
     assert 500 < data.height() < 2000          # millimetres: a person's legs and pelvis
+
+
+@pytest.mark.parametrize("name", sorted(UP))
+def test_up_axis_of_every_corpus_file(corpus, name):
+    data = io.load(corpus / "c3d" / name)
+    assert data.up_axis == UP[name] and io.info(corpus / "c3d" / name).up_axis == UP[name]
+    overruled = [w for w in data.meta.get("warnings", []) if "POINT:Y_SCREEN says" in w]
+    assert bool(overruled) == name.startswith("sample13__")
+    # a standing body: its lowest markers are near the floor along the up axis
+    up = data.positions[..., "xyz".index(data.up_axis)]
+    assert np.nanpercentile(up, 1) > -0.05 * data.height()
 
 
 def test_gaps_come_from_the_residual_word(corpus):

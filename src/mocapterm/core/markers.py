@@ -12,26 +12,51 @@ from .timebase import Timed, resample_grid
 
 
 def infer_up_axis(positions: np.ndarray) -> str:
-    """The up axis of marker data whose file does not say it (TRC; C3D without X_SCREEN).
+    """The up axis of marker data whose file does not say it (TRC; C3D without Y_SCREEN).
 
     Capture volumes put the floor at zero and a body is taller than it is wide or deep:
     of the axes whose coordinates stay above the floor (their 2nd percentile at least -2%
     of the spread), the up axis is the one with the largest median over frames of the
     markers' spread (all axes compete when none stays above). Without a sample: "y".
     """
+    stats = _axis_stats(positions)
+    if stats is None:
+        return "y"
+    spread, above = stats
+    score = np.where(above, spread, -1.0) if above.any() else spread
+    return UP_AXES[int(np.argmax(score))]
+
+
+def contradicted_up_axis(positions: np.ndarray, declared: str) -> str | None:
+    """The axis the markers stand on when they plainly contradict a declared up axis (the
+    PhoeniX C3Ds keep the default Y_SCREEN +Z for X-up data): the body goes below the
+    floor along the declared axis, stays above it along another, and is taller along that
+    one. None when the data agree or do not tell."""
+    stats = _axis_stats(positions)
+    if stats is None or declared not in UP_AXES:
+        return None
+    spread, above = stats
+    inferred = infer_up_axis(positions)
+    d, i = UP_AXES.index(declared), UP_AXES.index(inferred)
+    if above[d] or not above[i] or spread[i] <= spread[d]:
+        return None
+    return inferred
+
+
+def _axis_stats(positions: np.ndarray):
+    """(median per-frame spread of the markers [3], whether each axis stays above the
+    floor [3]) over a sample of the frames that have a marker; None without one."""
     pos = np.asarray(positions, dtype=np.float64)
     if pos.ndim != 3:
-        return "y"
+        return None
     pos = pos[::max(1, pos.shape[0] // 1000)]       # a heuristic: 1000 frames tell enough
     frames = (~np.isnan(pos[..., 0])).any(axis=1)
     if not frames.any():
-        return "y"
+        return None
     pos = pos[frames]
     spread = np.nanmedian(np.nanmax(pos, axis=1) - np.nanmin(pos, axis=1), axis=0)   # [3]
     floor = np.nanpercentile(pos.reshape(-1, 3), 2, axis=0)
-    above = floor >= -0.02 * np.maximum(spread, 1e-12)
-    score = np.where(above, spread, -1.0) if above.any() else spread
-    return UP_AXES[int(np.argmax(score))]
+    return spread, floor >= -0.02 * np.maximum(spread, 1e-12)
 
 
 @dataclass

@@ -21,7 +21,7 @@ import warnings
 import numpy as np
 
 from ..core import units as _units
-from ..core.markers import Markers, infer_up_axis
+from ..core.markers import Markers, contradicted_up_axis, infer_up_axis
 from ..errors import FormatError, MocaptermWarning
 from ..info import ClipInfo
 from ..plugins import hookimpl
@@ -149,8 +149,24 @@ def _units_of(params: C3DParameters, path) -> str:
 
 
 def _up_axis(params: C3DParameters) -> str | None:
+    """The axis POINT:Y_SCREEN names ("+Z": the screen's up is the lab's z)."""
     text = (params.text("POINT:Y_SCREEN") or "").upper()
     return text[-1].lower() if text[-1:] in ("X", "Y", "Z") else None
+
+
+def _checked_up_axis(declared: str | None, positions, params, path, meta: dict) -> str:
+    """Y_SCREEN's axis unless the markers plainly stand on another; inferred without it."""
+    if declared is None:
+        meta["up_axis_inferred"] = True
+        return infer_up_axis(positions)
+    other = contradicted_up_axis(positions, declared)
+    if other is None:
+        return declared
+    warnings.warn(f"{path}: POINT:Y_SCREEN says {params.text('POINT:Y_SCREEN')} but the markers "
+                  f"go below the floor along {declared} and stand on {other}: {other} is up",
+                  MocaptermWarning, stacklevel=3)
+    meta["up_axis_inferred"] = True
+    return other
 
 
 def _check_tolerated(params: C3DParameters, layout: _Layout, path) -> None:
@@ -190,9 +206,7 @@ def _read(path, max_frames: int | None = None) -> tuple[Markers, int]:
     up = _up_axis(params)
     meta = {"first_frame": layout.first_frame, "c3d_processor": layout.processor,
             **_analog_meta(params, layout.fps)}
-    if up is None:
-        up = infer_up_axis(positions)
-        meta["up_axis_inferred"] = True
+    up = _checked_up_axis(up, positions, params, path, meta)
     data = Markers(names, layout.fps, positions, units, up,
                    os.path.splitext(os.path.basename(path))[0], meta)
     if data.units == "unknown":
