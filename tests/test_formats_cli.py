@@ -111,3 +111,50 @@ def test_directories_skip_write_only_exports(corpus, tmp_path):
     io.save(motion, tmp_path / "walk.glb")
     result = run("info", "--json", tmp_path)
     assert [r["format"] for r in json.loads(result.output)] == ["bvh"] and result.exit_code == 0
+
+
+def _amc_alone(corpus, tmp_path):
+    """02_01.amc in a directory without its skeleton."""
+    amc = tmp_path / "02_01.amc"
+    amc.write_bytes((corpus / "asfamc" / "02_01.amc").read_bytes())
+    return amc
+
+
+def test_asf_option_reads_an_amc_whose_skeleton_is_elsewhere(corpus, tmp_path):
+    amc, asf = _amc_alone(corpus, tmp_path), corpus / "asfamc" / "12.asf"
+    alone = CliRunner().invoke(cli, ["info", str(amc)])
+    assert alone.exit_code == 1 and "--asf PATH" in alone.output
+    rows = json.loads(run("info", "--json", "--asf", asf, amc).output)
+    assert rows[0]["frames"] == 343 and rows[0]["fps"] == 120.0
+    rows = json.loads(run("info", "--json", "--read-option", f"asf={asf}",
+                          "--read-option", "fps=60", amc).output)
+    assert rows[0]["frames"] == 343 and rows[0]["fps"] == 60.0
+    run("convert", "--asf", asf, amc, tmp_path / "out.bvh")
+    direct = io.load(amc, asf=asf)
+    assert io.load(tmp_path / "out.bvh").n_frames == direct.n_frames
+    result = run("validate", "--asf", asf, amc)
+    assert result.exit_code == 0
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--read-option", "asf"], "--read-option expects KEY=VALUE, got 'asf'"),
+    (["--read-option", "fps=1", "--read-option", "fps=2"], "--read-option fps given twice"),
+    (["--read-option", "fps=fast"], "read option fps='fast': expected a number"),
+    (["--read-option", "speed=2"], "format amc takes no read option 'speed' (it takes: asf, fps)"),
+])
+def test_read_option_errors_are_one_line(corpus, args, message):
+    amc = corpus / "asfamc" / "02_01.amc"
+    result = CliRunner().invoke(cli, ["convert", *args, str(amc), "/nonexistent/x.bvh"])
+    assert result.exit_code != 0 and message in result.output
+    assert "Traceback" not in result.output
+
+
+def test_an_option_the_format_does_not_take_is_refused(corpus):
+    with pytest.raises(MocaptermError, match="format bvh takes no read option 'asf'"):
+        io.load(corpus / "bvh" / "walk-cycle.bvh", asf="x.asf")
+
+
+@pytest.mark.parametrize("command", ["info", "convert", "validate", "preview", "compress"])
+def test_motion_reading_commands_take_read_options(command):
+    text = run(command, "--help").output
+    assert "--read-option KEY=VALUE" in text and "--asf" in text

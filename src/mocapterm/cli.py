@@ -16,6 +16,7 @@ from pathlib import Path
 import click
 
 from . import __version__
+from .cli_read_options import read_option_flags
 from .errors import MocaptermError, MocaptermWarning
 
 DEFAULT_COMMANDS = ("open", "info")   # `mocapterm PATH` runs the first that is installed
@@ -93,7 +94,8 @@ def _expand(paths) -> list[Path]:
 @click.option("--json", "as_json", is_flag=True, help="Print a JSON array, one object a file.")
 @click.option("--format", "format_name", help="Read as this format instead of detecting it (NAME or PLUGIN:NAME).")
 @click.option("--units", help="Override the length unit (m, cm, mm, in, ft, cmu).")
-def info(paths, as_json, format_name, units):
+@read_option_flags
+def info(paths, as_json, format_name, units, read_options):
     """Metadata of motion files (directories are walked).
 
     JSON keys: path, format, kind, frames, fps, duration_s, units, height, up_axis,
@@ -108,7 +110,7 @@ def info(paths, as_json, format_name, units):
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", MocaptermWarning)
-                meta = io.info(path, format_name)
+                meta = io.info(path, format_name, **read_options)
             if units:
                 meta.units = _units.canonical(units)
             results.append(meta.to_json())
@@ -166,11 +168,12 @@ def _display_path(path: str) -> str:
 @click.option("--units", help="Override the input's length unit.")
 @click.option("--precision", type=click.IntRange(1, 12), default=None,
               help="Decimals of text formats (default: the format's own).")
-def convert(source, target, to_format, from_format, units, precision):
+@read_option_flags
+def convert(source, target, to_format, from_format, units, precision, read_options):
     """Convert SOURCE into TARGET (skeleton -> skeleton, markers -> markers, skeleton ->
     markers as joint positions). The output is written atomically."""
     from . import io
-    data = io.load(source, from_format, units=units)
+    data = io.load(source, from_format, units=units, **read_options)
     opts = {} if precision is None else {"precision": precision}
     fmt = io.save_as(data, target, to_format, **opts)
     click.echo(f"{target}: {fmt.name}, {data.n_frames} frames", err=True)
@@ -180,7 +183,8 @@ def convert(source, target, to_format, from_format, units, precision):
 @click.argument("paths", nargs=-1, required=True, type=click.Path(exists=True, path_type=Path))
 @click.option("--json", "as_json", is_flag=True, help="Print a JSON array of results.")
 @click.option("--format", "format_name", help="Read as this format instead of detecting it (NAME or PLUGIN:NAME).")
-def validate(paths, as_json, format_name):
+@read_option_flags
+def validate(paths, as_json, format_name, read_options):
     """Read files in full; print one line `path:line: reason` for each bad one.
 
     Exits 1 if any file is bad. Warnings (tolerated problems) are printed too but do not
@@ -193,7 +197,7 @@ def validate(paths, as_json, format_name):
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", MocaptermWarning)
-                data = io.load(path, format_name)
+                data = io.load(path, format_name, **read_options)
             entry["warnings"] = list(data.meta.get("warnings", []))
         except MocaptermError as exc:
             entry.update(ok=False, error=str(exc))

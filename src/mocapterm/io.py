@@ -93,6 +93,7 @@ def load(path: str | os.PathLike, format: str | FormatPlugin | None = None, *, u
     fmt = _resolve(path, format)
     if not fmt.can_read:
         raise UsageError(f"format {fmt.name} cannot be read")
+    options = reader_options(fmt, options, path)
     data = _guarded(path, lambda: fmt.read(path, **options))
     if units:
         set_units(data, units)
@@ -101,13 +102,43 @@ def load(path: str | os.PathLike, format: str | FormatPlugin | None = None, *, u
     return data
 
 
-def info(path: str | os.PathLike, format: str | FormatPlugin | None = None) -> ClipInfo:
-    """Metadata of a file without reading its frames where the format allows."""
+def info(path: str | os.PathLike, format: str | FormatPlugin | None = None, **options) -> ClipInfo:
+    """Metadata of a file without reading its frames where the format allows (with reader
+    options, from a full read: the metadata paths take none)."""
     fmt = _resolve(path, format)
-    meta = _guarded(path, lambda: fmt.read_info(path))
+    if options:
+        options = reader_options(fmt, options, path)
+        meta = _guarded(path, lambda: ClipInfo.of(fmt.read(path, **options), fmt.name, path))
+    else:
+        meta = _guarded(path, lambda: fmt.read_info(path))
     meta.path = os.fspath(path)
     meta.size_bytes = os.path.getsize(path)
     return meta
+
+
+_KINDS = {float: "a number", int: "an integer", Path: "a file path", str: "text"}
+
+
+def reader_options(fmt: FormatPlugin, options: dict, path=None) -> dict:
+    """Options checked against what the format declares it reads, text values converted
+    (``--read-option fps=60`` arrives as "60")."""
+    declared = fmt.read_options or {}
+    where = f"{path}: " if path is not None else ""
+    out = {}
+    for key, value in options.items():
+        convert = declared.get(key)
+        if convert is None:
+            takes = ", ".join(sorted(declared)) or "none"
+            raise UsageError(f"{where}format {fmt.name} takes no read option {key!r} "
+                             f"(it takes: {takes})")
+        if isinstance(value, str) and convert is not str:
+            try:
+                value = convert(value)
+            except (TypeError, ValueError):
+                raise UsageError(f"{where}read option {key}={value!r}: expected "
+                                 f"{_KINDS.get(convert, convert.__name__)}") from None
+        out[key] = value
+    return out
 
 
 def _guarded(path, fn):

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import click
 
+from ..cli_read_options import read_option_flags
 from ..errors import UsageError
 from ..plugins import hookimpl
 
@@ -65,7 +66,8 @@ def _progress():
 @click.option("--max-error", help="Error bound for error-bounded codecs, e.g. 0.01cm (default: the codec's).")
 @click.option("--param", "param_items", multiple=True, help="Codec parameter key=value (repeatable).")
 @click.option("--json", "as_json", is_flag=True, help="Print a JSON array of results.")
-def compress(inputs, output, codec_name, max_error, param_items, as_json):
+@read_option_flags
+def compress(inputs, output, codec_name, max_error, param_items, as_json, read_options):
     """Compress motion files into .mcz containers (directories are walked)."""
     import json
     from .. import io
@@ -84,7 +86,7 @@ def compress(inputs, output, codec_name, max_error, param_items, as_json):
         task = bar.add_task(f"compressing ({codec.name})", total=len(files))
         for f in files:
             target = output / (f.name.split(".")[0] + ".mcz") if to_dir else output
-            motion = io.load(f)
+            motion = io.load(f, **read_options)
             enc = container.write(target, motion, codec.name, params)
             raw = motion.n_joints * motion.n_frames * 40
             results.append({"input": str(f), "output": str(target), "codec": codec.name,

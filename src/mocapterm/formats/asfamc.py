@@ -448,7 +448,7 @@ def _resolve_asf(amc: Path, raw: bytes, asf) -> Path:
     found, tried = find_asf(amc, raw)
     if found is None:
         raise FormatError(amc, f"no skeleton file beside it: expected one of {', '.join(tried)} "
-                               "(or pass asf=PATH)", line=1)
+                               "(or pass --asf PATH, asf=PATH in Python)", line=1)
     return found
 
 
@@ -497,6 +497,8 @@ class ASFFormat(FormatPlugin):
         h = head.lower()
         return 0.9 if b":bonedata" in h or (b":root" in h and b":units" in h) else 0.0
 
+    read_options = {"fps": float}
+
     def read(self, path, fps: float | None = None, **options) -> Motion:
         return read_asf(path, fps)
 
@@ -512,6 +514,8 @@ class AMCFormat(FormatPlugin):
         if b":FULLY-SPECIFIED" in h or b"#!OML:ASF" in h:
             return 0.9
         return 0.6 if re.search(rb"(?m)^(?::DEGREES|:RADIANS)\s*$", h) and b"\nROOT " in h else 0.0
+
+    read_options = {"asf": Path, "fps": float}
 
     def read(self, path, asf=None, fps: float | None = None, **options) -> Motion:
         return read_amc(path, asf, fps)

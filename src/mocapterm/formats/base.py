@@ -18,7 +18,9 @@ class FormatPlugin:
     - ``sniff(head)`` scores the first SNIFF_BYTES bytes of a file: 1.0 "certainly mine",
       0.0 "not mine"; a misnamed file opens with the format that scores highest.
     - ``read(path, **options)`` returns a Motion (kind "skeleton") or Markers ("markers"),
-      raising FormatError with the file, line or byte offset and what was expected.
+      raising FormatError with the file, line or byte offset and what was expected. The
+      options it takes are declared in ``read_options`` ({name: converter from the text
+      of ``--read-option name=value``}); ``io.load`` refuses any other.
     - ``read_info(path)`` returns a ClipInfo; override it with a metadata-only path that
       does not parse the frames (archives are catalogued with it).
     - ``write(data, path, **options)`` writes to ``path`` (a temporary name: the caller
@@ -30,6 +32,7 @@ class FormatPlugin:
     extensions: tuple[str, ...] = ()
     kind: str = "skeleton"          # "skeleton" or "markers": what read() returns
     writes: tuple[str, ...] = ()    # kinds write() accepts; empty: no writer
+    read_options: dict = {}         # {option: converter such as float or Path}: what read() takes
     # How closely write-then-read gives data back (the conformance kit checks it): world
     # positions within this share of the clip's size, world rotations within these degrees.
     # A lossy format (one that stores through a lossy codec) declares its own.

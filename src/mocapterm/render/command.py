@@ -10,6 +10,7 @@ from pathlib import Path
 import click
 import numpy as np
 
+from ..cli_read_options import read_option_flags
 from ..errors import UsageError
 
 PICTURE_DEFAULT = (640, 480)
@@ -44,8 +45,10 @@ GIF_MAX_FPS = 50.0
 @click.option("--play", is_flag=True, help="Play in the terminal (keys shown on screen; Q quits).")
 @click.option("--format", "format_name", help="Read FILE as this format instead of detecting it.")
 @click.option("--json", "as_json", is_flag=True, help="Print what was written as JSON.")
+@read_option_flags
 def preview(file, frame_index, time_s, size, camera_text, follow, trail, sticks, protocol,
-            renderer_name, png, gif, fps, from_s, to_s, no_label, play, format_name, as_json):
+            renderer_name, png, gif, fps, from_s, to_s, no_label, play, format_name, as_json,
+            read_options):
     """Render FILE (skeleton or markers) offscreen: show a frame in the terminal, write a
     PNG or GIF, or --play it.
 
@@ -64,7 +67,7 @@ def preview(file, frame_index, time_s, size, camera_text, follow, trail, sticks,
         raise UsageError("give --frame or --time, not both")
     if play and not (os.isatty(0) and os.isatty(1)):
         raise UsageError("--play needs a terminal (stdin and stdout)")
-    data = io.load(file, format_name)
+    data = io.load(file, format_name, **read_options)
     scene = _scene(data, sticks)
     index = _frame(scene, frame_index, time_s)
     trail_index = _trail(scene, trail)
