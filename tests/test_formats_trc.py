@@ -145,3 +145,116 @@ def test_bvh_to_trc_joint_positions(corpus, tmp_path):
     expected = Markers.from_motion(motion)
     assert back.names == expected.names and back.n_frames == motion.n_frames
     assert np.allclose(back.positions, expected.positions, atol=1e-5)
+
+
+# --- variants real tools write, made by editing corpus files -------------------------------
+# Anto.trc: tab-delimited with CRLF (BTK); pyomeca_markers.trc: comma-delimited with a blank
+# line after the header (OpenSim style) and a wrong NumFrames.
+VARIANT_SOURCES = ["Anto.trc", "pyomeca_markers.trc"]
+
+
+def _lines(raw: bytes):
+    newline = b"\r\n" if b"\r\n" in raw else b"\n"
+    delim = b"\t" if b"\t" in raw.split(newline)[0] else b","
+    return raw.split(newline), newline, delim
+
+
+def _edit_rows(raw: bytes, edit, header_too=False) -> bytes:
+    """Every line from the names line on (or every line) through edit(cells, index)."""
+    lines, newline, delim = _lines(raw)
+    out = [delim.join(edit(line.split(delim), i)) if (i >= 3 or header_too) and line else line
+           for i, line in enumerate(lines)]
+    return newline.join(out)
+
+
+def _variant(raw: bytes, kind: str) -> bytes:
+    lines, newline, delim = _lines(raw)
+    if kind == "lf":                          # Unix newlines
+        return b"\n".join(lines)
+    if kind == "trailing":                    # Cortex, Nexus: a delimiter or two after each line
+        return newline.join(line + delim * 2 if line else line for line in lines)
+    if kind == "no_frame_time":               # marker columns only
+        return _edit_rows(raw, lambda c, i: c[2:])
+    if kind == "no_frame":                    # Time, then the markers
+        return _edit_rows(raw, lambda c, i: c[1:])
+    if kind == "blank_line":                  # an empty line between header and rows
+        return newline.join(lines[:5] + [b""] + lines[5:])
+    raise AssertionError(kind)
+
+
+def _write(tmp_path, raw, name="v.trc"):
+    path = tmp_path / name
+    path.write_bytes(raw)
+    return path
+
+
+@pytest.mark.parametrize("source", VARIANT_SOURCES)
+@pytest.mark.parametrize("kind", ["lf", "trailing", "no_frame_time", "no_frame", "blank_line"])
+def test_variants_give_the_same_points(corpus, tmp_path, source, kind):
+    raw = (corpus / "trc" / source).read_bytes()
+    ref = read_trc(corpus / "trc" / source)
+    data = read_trc(_write(tmp_path, _variant(raw, kind)))
+    assert data.names == ref.names and data.fps == ref.fps and data.units == ref.units
+    assert np.array_equal(data.positions, ref.positions, equal_nan=True)
+    assert data.meta["trc_decimals"] == ref.meta["trc_decimals"]
+    assert data.meta["first_frame"] == (1 if kind.startswith("no_frame") else ref.meta["first_frame"])
+
+
+@pytest.mark.parametrize("source", VARIANT_SOURCES)
+def test_empty_cells_and_short_rows_are_gaps(corpus, tmp_path, source):
+    raw = (corpus / "trc" / source).read_bytes()
+    ref = read_trc(corpus / "trc" / source)
+    first_row = 6        # both have an empty line (pyomeca: of empty cells) after the header
+
+    def blank(cells, i):
+        k = i - first_row
+        if 0 <= k < 10:
+            cells[2 + 3 * 2:2 + 3 * 3] = [b"", b"", b""]      # marker 3 missing: empty cells
+        if 10 <= k < 20:
+            cells = cells[:-3]                             # the last marker left off the row
+        return cells
+
+    data = read_trc(_write(tmp_path, _edit_rows(raw, blank)))
+    expected = ref.positions.copy()
+    expected[:10, 2] = np.nan
+    expected[10:20, -1] = np.nan
+    assert np.array_equal(data.positions, expected, equal_nan=True)
+
+
+def test_space_delimited_rows(corpus, tmp_path):
+    """Columns aligned with spaces (no gaps can be written so): the same numbers."""
+    raw = (corpus / "trc" / "MOTEK__T.trc").read_bytes()
+    ref = read_trc(corpus / "trc" / "MOTEK__T.trc")
+    assert not ref.gaps().any()
+    lines, newline, _ = _lines(raw)
+    names = lines[3].split(b"\t")
+    lines[3] = b" ".join(c for c in names if c)
+    spaced = [b" ".join(c for c in line.split(b"\t") if c) if i != 3 else line
+              for i, line in enumerate(lines)]
+    data = read_trc(_write(tmp_path, newline.join(spaced)))
+    assert data.names == ref.names
+    assert np.array_equal(data.positions, ref.positions, equal_nan=True)
+
+
+@pytest.mark.parametrize("unit", ["m", "cm", "mm", "meters", "MM"])
+def test_header_units(corpus, tmp_path, unit):
+    raw = (corpus / "trc" / "Anto.trc").read_bytes()
+    lines, newline, delim = _lines(raw)
+    cells = lines[2].split(delim)
+    cells[4] = unit.encode()
+    lines[2] = delim.join(cells)
+    data = io.load(_write(tmp_path, newline.join(lines)))
+    assert data.units == {"meters": "m", "MM": "mm"}.get(unit, unit)
+    assert "units_inferred" not in data.meta           # the header's word, not a guess
+    ref = read_trc(corpus / "trc" / "Anto.trc")
+    assert np.array_equal(data.positions, ref.positions, equal_nan=True)
+
+
+def test_names_line_without_frame_or_markers_is_refused(corpus, tmp_path):
+    raw = (corpus / "trc" / "Anto.trc").read_bytes()
+    lines, newline, delim = _lines(raw)
+    lines[4] = b"garbage" + delim + lines[4]            # no X1 Y1 Z1 line under the names
+    lines[3] = delim.join(lines[3].split(delim)[2:])
+    with pytest.raises(FormatError) as e:
+        read_trc(_write(tmp_path, newline.join(lines)))
+    assert e.value.line == 4 and "'Frame#'" in e.value.message

@@ -4,7 +4,8 @@ Layout: a PathFileType line, a line of header keys (DataRate, CameraRate, NumFra
 NumMarkers, Units, OrigDataRate, OrigDataStartFrame, OrigNumFrames) and one of their
 values, the marker names (one every three columns after Frame# and Time), the X1 Y1 Z1 ...
 row, then one row a frame. Cells are split by tabs (or commas; or runs of spaces where a
-file has neither); an empty cell is a gap (NaN).
+file has neither); an empty cell is a gap (NaN), so is a cell past the end of a short row.
+Frame# and Time may be missing (some exports write the marker columns only).
 
 Tolerated, with a warning: header counts (NumFrames, NumMarkers) that disagree with the
 rows and columns (what is there is read), an unknown Units value (the unit is inferred
@@ -48,7 +49,7 @@ class _Header:
         self.fields = {k.decode("latin-1"): v.decode("latin-1") for k, v in zip(keys, values) if k}
         self.fps = self._positive("DataRate", fallback="CameraRate")
         self.names = self._marker_names(lines[3], lines[4])
-        self.columns = 2 + 3 * len(self.names)
+        self.columns = self.lead + 3 * len(self.names)
         self.units = self._units()
 
     def split(self, line: bytes) -> list[bytes]:
@@ -74,15 +75,20 @@ class _Header:
 
     def _marker_names(self, names_line: bytes, axes_line: bytes) -> list[str]:
         cells = [c.strip().decode("utf-8", "replace") for c in self.split(names_line)]
-        if len(cells) < 2 or cells[0].lower() != "frame#":
-            raise FormatError(self.path, "expected the marker names line to start with "
-                                         "'Frame#' and 'Time'", line=4)
+        # Frame# and Time lead the columns; some exports leave one or both out.
+        self.has_frame = bool(cells) and cells[0].lower() in ("frame#", "frame")
+        rest = cells[1:] if self.has_frame else cells
+        self.has_time = bool(rest) and rest[0].lower() == "time"
+        self.lead = int(self.has_frame) + int(self.has_time)
         axes = [c.strip() for c in self.split(axes_line)]
+        if not self.lead and axes[:1] != [b"X1"]:
+            raise FormatError(self.path, "expected the marker names line to start with 'Frame#' "
+                                         "and 'Time' (or marker names over an X1 Y1 Z1 line)", line=4)
         n_axes = sum(1 for c in axes if c[:1] in (b"X", b"x"))
-        named = cells[2::3] if self.delimiter is not None else cells[2:]
+        named = cells[self.lead::3] if self.delimiter is not None else cells[self.lead:]
         n = max(n_axes, len([c for c in named if c]))
         if n == 0:
-            raise FormatError(self.path, "expected marker names after 'Frame#' and 'Time'", line=4)
+            raise FormatError(self.path, "expected marker names (after 'Frame#' and 'Time')", line=4)
         declared = self.count("NumMarkers")
         if declared is not None and declared != n:
             warnings.warn(f"{self.path}: the header says {declared} markers, the names line "
@@ -202,13 +208,13 @@ def _used_cells(raw: bytes, start: int, delimiter: str) -> int:
 
 
 def _widen(h: _Header, cells: int, path) -> None:
-    n = -(-(cells - 2) // 3)
+    n = -(-(cells - h.lead) // 3)
     if n > len(h.names):
         warnings.warn(f"{path}: the rows hold {n} markers, the names line names "
                       f"{len(h.names)}; the others are named M{len(h.names) + 1}..M{n}",
                       MocaptermWarning, stacklevel=4)
         h.names = unique_names(h.names + [f"M{i + 1}" for i in range(len(h.names), n)], path)
-        h.columns = 2 + 3 * n
+        h.columns = h.lead + 3 * n
 
 
 def _first_row_line(raw: bytes, h: _Header) -> int:
@@ -217,13 +223,14 @@ def _first_row_line(raw: bytes, h: _Header) -> int:
 
 
 def _markers(h: _Header, rows: np.ndarray, name: str, path, sample: bool = False) -> Markers:
-    positions = rows[:, 2:].reshape(rows.shape[0], len(h.names), 3)
+    positions = rows[:, h.lead:].reshape(rows.shape[0], len(h.names), 3)
     declared = h.count("NumFrames")
     if declared is not None and declared != rows.shape[0] and not sample:
         warnings.warn(f"{path}: the header says {declared} frames, the file holds "
                       f"{rows.shape[0]}; reading {rows.shape[0]}", MocaptermWarning, stacklevel=3)
     up = infer_up_axis(positions)
-    meta = {"first_frame": int(rows[0, 0]) if len(rows) and np.isfinite(rows[0, 0]) else 1,
+    has_first = h.has_frame and len(rows) and np.isfinite(rows[0, 0]) and abs(rows[0, 0]) < 2**31
+    meta = {"first_frame": int(rows[0, 0]) if has_first else 1,
             "up_axis_inferred": True, "trc_header": dict(h.fields)}
     data = Markers(h.names, h.fps, positions, h.units, up, name, meta)
     if data.units == "unknown":
@@ -251,7 +258,7 @@ def _decimals(raw: bytes, h: _Header) -> int:
     m = _ROW.search(raw, h.data_start)
     if not m:
         return 5
-    digits = [len(d) for d in re.findall(rb"\.(\d+)", m.group())[1:]]   # [0] is the time
+    digits = [len(d) for d in re.findall(rb"\.(\d+)", m.group())[int(h.has_time):]]   # not the time
     return max(digits, default=5)
 
 
