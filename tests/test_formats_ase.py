@@ -161,10 +161,13 @@ def test_key_controllers_read_like_samples(rom, rom_text, tmp_path):
     axis, angle = quat.to_axis_angle(absolute)
     lin = ["\t\t\t*CONTROL_ROT_KEY %d\t%.9f\t%.9f\t%.9f\t%.9f" % (t, *a, -g)
            for t, a, g in zip(rows[:, 0], axis, angle)]
-    p = tmp_path / "linear.ase"
-    p.write_text(_replace(rom_text, m, "*CONTROL_ROT_LINEAR", lin))
-    lin_motion = read_ase(p)
-    assert quat.angle(lin_motion.rotations[:, j], rom.rotations[:, j]).max() < 1e-6
+    # 3ds Max's exporter writes Bezier rotation keys as *CONTROL_ROT_KEY too (absolute
+    # quaternions as axis-angles, no tangents), under *CONTROL_ROT_BEZIER
+    for controller in ("*CONTROL_ROT_LINEAR", "*CONTROL_ROT_BEZIER"):
+        p = tmp_path / "linear.ase"
+        p.write_text(_replace(rom_text, m, controller, lin))
+        lin_motion = read_ase(p)
+        assert quat.angle(lin_motion.rotations[:, j], rom.rotations[:, j]).max() < 1e-6
 
 
 def test_position_keys(rom, rom_text, tmp_path):
@@ -174,6 +177,11 @@ def test_position_keys(rom, rom_text, tmp_path):
     keys = ["\t\t\t*CONTROL_BEZIER_POS_KEY %d\t%.4f\t%.4f\t%.4f\t0 0 0\t0 0 0\t0" % tuple(r) for r in rows]
     p = tmp_path / "bezier.ase"
     p.write_text(_replace(rom_text, m, "*CONTROL_POS_BEZIER", keys))
+    assert np.allclose(read_ase(p).translations[:, 0], rom.translations[:, 0], atol=1e-9)
+    # TCB position keys: tension, continuity, bias, ease in and out after the value
+    keys = ["\t\t\t*CONTROL_TCB_POS_KEY %d\t%.4f\t%.4f\t%.4f\t25.0\t25.0\t25.0\t0.0\t0.0" % tuple(r)
+            for r in rows]
+    p.write_text(_replace(rom_text, m, "*CONTROL_POS_TCB", keys))
     assert np.allclose(read_ase(p).translations[:, 0], rom.translations[:, 0], atol=1e-9)
 
 
