@@ -19,12 +19,8 @@ def infer_up_axis(positions: np.ndarray) -> str:
     of the spread), the up axis is the one with the largest median over frames of the
     markers' spread (all axes compete when none stays above). Without a sample: "y".
     """
-    stats = _axis_stats(positions)
-    if stats is None:
-        return "y"
-    spread, above = stats
-    score = np.where(above, spread, -1.0) if above.any() else spread
-    return UP_AXES[int(np.argmax(score))]
+    pos = _frames_sample(positions)
+    return "y" if pos is None else _most_spread(*_axis_stats(pos))
 
 
 def contradicted_up_axis(positions: np.ndarray, declared: str) -> str | None:
@@ -32,30 +28,43 @@ def contradicted_up_axis(positions: np.ndarray, declared: str) -> str | None:
     PhoeniX C3Ds keep the default Y_SCREEN +Z for X-up data): the body goes below the
     floor along the declared axis, stays above it along another, and is taller along that
     one. None when the data agree or do not tell."""
-    stats = _axis_stats(positions)
-    if stats is None or declared not in UP_AXES:
+    pos = _frames_sample(positions)
+    if pos is None or declared not in UP_AXES:
         return None
-    spread, above = stats
-    inferred = infer_up_axis(positions)
-    d, i = UP_AXES.index(declared), UP_AXES.index(inferred)
-    if above[d] or not above[i] or spread[i] <= spread[d]:
+    d = UP_AXES.index(declared)
+    if _axis_stats(pos[..., d:d + 1])[1][0]:      # the usual case, one axis: it agrees
         return None
-    return inferred
+    spread, above = _axis_stats(pos)
+    i = UP_AXES.index(_most_spread(spread, above))
+    if not above[i] or spread[i] <= spread[d]:
+        return None
+    return UP_AXES[i]
 
 
-def _axis_stats(positions: np.ndarray):
-    """(median per-frame spread of the markers [3], whether each axis stays above the
-    floor [3]) over a sample of the frames that have a marker; None without one."""
+def _most_spread(spread: np.ndarray, above: np.ndarray) -> str:
+    score = np.where(above, spread, -1.0) if above.any() else spread
+    return UP_AXES[int(np.argmax(score))]
+
+
+def _frames_sample(positions: np.ndarray) -> np.ndarray | None:
+    """Up to about 1000 frames (a heuristic: they tell enough) that have a marker."""
     pos = np.asarray(positions, dtype=np.float64)
     if pos.ndim != 3:
         return None
-    pos = pos[::max(1, pos.shape[0] // 1000)]       # a heuristic: 1000 frames tell enough
-    frames = (~np.isnan(pos[..., 0])).any(axis=1)
-    if not frames.any():
-        return None
-    pos = pos[frames]
-    spread = np.nanmedian(np.nanmax(pos, axis=1) - np.nanmin(pos, axis=1), axis=0)   # [3]
-    floor = np.nanpercentile(pos.reshape(-1, 3), 2, axis=0)
+    pos = pos[::max(1, pos.shape[0] // 1000)]
+    pos = pos[(~np.isnan(pos[..., 0])).any(axis=1)]
+    return pos if len(pos) else None
+
+
+def _axis_stats(pos: np.ndarray):
+    """(median per-frame spread of the markers, whether the axis stays above the floor)
+    for each axis of pos [F, M, axes]."""
+    seen = ~np.isnan(pos[..., :1])
+    # (numpy's nan-aware reductions loop in Python over columns: mask once instead)
+    high = np.where(seen, pos, -np.inf).max(axis=1)
+    low = np.where(seen, pos, np.inf).min(axis=1)
+    spread = np.median(high - low, axis=0)
+    floor = np.percentile(pos[seen[..., 0]], 2, axis=0)
     return spread, floor >= -0.02 * np.maximum(spread, 1e-12)
 
 
