@@ -219,6 +219,7 @@ def test_empty_cells_and_short_rows_are_gaps(corpus, tmp_path, source):
     expected[:10, 2] = np.nan
     expected[10:20, -1] = np.nan
     assert np.array_equal(data.positions, expected, equal_nan=True)
+    assert data.up_axis == ref.up_axis
 
 
 def test_space_delimited_rows(corpus, tmp_path):

@@ -52,6 +52,7 @@ def _frames_sample(positions: np.ndarray) -> np.ndarray | None:
     if pos.ndim != 3:
         return None
     pos = pos[::max(1, pos.shape[0] // 1000)]
+    pos = np.where(np.isnan(pos).any(axis=-1, keepdims=True), np.nan, pos)   # a partial sample is a gap
     pos = pos[(~np.isnan(pos[..., 0])).any(axis=1)]
     return pos if len(pos) else None
 
