@@ -10,7 +10,7 @@ from .conftest import corpus_files
 from mocapterm import FormatError, io
 from mocapterm.core.markers import Markers
 from mocapterm.formats.c3d import read_c3d, read_c3d_info, write_c3d
-from mocapterm.formats.c3d_params import read_parameters
+from mocapterm.formats.c3d_params import dec_to_ieee, read_parameters
 
 EB015 = ["sample01__Eb015pi.c3d", "sample01__Eb015pr.c3d", "sample01__Eb015sr.c3d",
          "sample01__Eb015vr.c3d"]
@@ -64,6 +64,30 @@ def test_points_equal_the_packages_own_reader(path):
     assert ref.shape == data.positions.shape
     # float32 in the file; the package multiplies in float32, we in float64
     assert np.allclose(data.positions, ref, atol=1e-3, rtol=1e-6, equal_nan=True)
+
+
+@pytest.mark.parametrize("path", READABLE, ids=lambda p: p.name)
+def test_parameters_equal_the_packages(path):
+    """Every parameter the c3d package finds, with the same dimensions and bytes."""
+    import c3d
+    with open(path, "rb") as f, warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ours = read_parameters(f, path, path.stat().st_size)
+        f.seek(0)
+        theirs = c3d.Reader(f)
+    keys = {f"{g.name}:{name}": p for g in theirs.group_values() for name, p in g.param_items()}
+    assert set(keys) == set(ours.params)
+    for key, param in keys.items():
+        assert ours.get(key).data == param.bytes and list(ours.get(key).dims) == list(param.dimensions), key
+    assert ours.processor == theirs.proc_type
+
+
+def test_dec_floats_match_the_package():
+    import c3d
+    raw = np.random.default_rng(0).integers(0, 256, 40_000, dtype=np.uint8).tobytes()
+    ours, theirs = dec_to_ieee(raw), c3d.c3d.DEC_to_IEEE_BYTES(raw)
+    normal = np.isfinite(theirs) & (np.abs(theirs) > 1e-37)   # they differ only below DEC's range
+    assert normal.mean() > 0.9 and np.array_equal(ours[normal], theirs[normal])
 
 
 def test_four_encodings_give_the_same_points(corpus):

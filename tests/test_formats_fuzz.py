@@ -24,7 +24,8 @@ TEXT_FILES = {
     "amc": ["asfamc/backflip.amc"],
 }
 BINARY_FILES = {"c3d": ["c3d/sample01__Eb015pi.c3d", "c3d/sample01__Eb015sr.c3d",
-                        "c3d/sample01__Eb015vr.c3d", "c3d/sample20__phasespace_sample.c3d"]}
+                        "c3d/sample01__Eb015vr.c3d", "c3d/sample20__phasespace_sample.c3d",
+                        "c3d/sample13__golfswing.c3d"]}
 NUMBER = re.compile(rb"-?\d+\.\d+|\b\d+\b")
 REPLACEMENTS = [b"1e999", b"-1e999", b"99999999999999999999999", b"nan", b"NaN", b"inf",
                 b"-", b"", b"1.2.3", b"0x10", b"\xff\xfe", b"1e-400", b"4294967296"]
