@@ -154,7 +154,7 @@ def test_an_option_the_format_does_not_take_is_refused(corpus):
         io.load(corpus / "bvh" / "walk-cycle.bvh", asf="x.asf")
 
 
-@pytest.mark.parametrize("command", ["info", "convert", "validate", "preview", "compress"])
+@pytest.mark.parametrize("command", ["info", "convert", "validate", "preview", "compress", "transition"])
 def test_motion_reading_commands_take_read_options(command):
     text = run(command, "--help").output
     assert "--read-option KEY=VALUE" in text and "--asf" in text

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import click
 
+from ..cli_read_options import read_option_flags
 from ..errors import UsageError
 from .options import parse_seconds, parse_window
 
@@ -21,10 +22,10 @@ _IN_FILE = click.Path(exists=True, dir_okay=False, path_type=Path)
 _OUT_FILE = click.Path(dir_okay=False, path_type=Path)
 
 
-def _load_motion(path: Path):
+def _load_motion(path: Path, read_options: dict | None = None):
     from .. import io
     from ..core.motion import Motion
-    data = io.load(path)
+    data = io.load(path, **(read_options or {}))
     if not isinstance(data, Motion):
         raise UsageError(f"{path}: holds markers; synthesis needs a skeleton motion")
     data.name = data.name or path.name
@@ -122,8 +123,9 @@ def _deliver(motion, output: Path, report: dict, seams: list[dict], title: str,
               help="Also write a PNG strip of frames across the seam (a foot's path traced).")
 @click.option("--report", "report_path", type=_OUT_FILE, help="Also write the JSON report here.")
 @click.option("--json", "as_json", is_flag=True, help="Print the JSON report on stdout.")
+@read_option_flags
 def transition(clip_a, clip_b, output, method, window, decay, n_candidates, pick, min_play,
-               no_cleanup, feet, preview_path, report_path, as_json):
+               no_cleanup, feet, preview_path, report_path, as_json, read_options):
     """Find the best transition from CLIP_A into CLIP_B and write the joined motion.
 
     The report compares the chosen method (feet cleaned up) with a naive cut and a plain
@@ -133,7 +135,7 @@ def transition(clip_a, clip_b, output, method, window, decay, n_candidates, pick
     from .search import DEFAULT_WINDOW_S, find_transitions
     from .transition import compare_methods
     options = _decay_options(method, decay)
-    a, b = _load_motion(clip_a), _load_motion(clip_b)
+    a, b = _load_motion(clip_a, read_options), _load_motion(clip_b, read_options)
     search_window = DEFAULT_WINDOW_S if window == "auto" else window
     cands = find_transitions(a, b, n=max(n_candidates, pick), window_s=search_window,
                              min_play_s=parse_seconds(min_play, "--min-play"))
