@@ -10,6 +10,7 @@ from .conftest import corpus_files
 from mocapterm import FormatError, io
 from mocapterm.core.markers import Markers
 from mocapterm.formats.c3d import read_c3d, read_c3d_info, write_c3d
+from mocapterm.formats.c3d_params import dec_to_ieee, read_parameters
 
 EB015 = ["sample01__Eb015pi.c3d", "sample01__Eb015pr.c3d", "sample01__Eb015sr.c3d",
          "sample01__Eb015vr.c3d"]
@@ -17,6 +18,7 @@ EB015 = ["sample01__Eb015pi.c3d", "sample01__Eb015pr.c3d", "sample01__Eb015sr.c3
 EXPECTED = {
     "others__Gait.c3d": (487, 33, 100.0, "mm"),
     "others__MyCube.c3d": (1, 14, 50.0, "mm"),
+    "others__mocap36.c3d": (1380, 36, 100.0, "mm"),
     "sample02__pc_int.c3d": (89, 36, 50.0, "mm"),
     "sample13__Dance.c3d": (499, 40, 65.0533447265625, "mm"),
     "sample13__golfswing.c3d": (514, 29, 107.5268783569336, "mm"),
@@ -24,6 +26,13 @@ EXPECTED = {
     "sample28__type1.C3D": (296, 28, 100.0, "mm"),
     **{name: (450, 26, 50.0, "mm") for name in EB015},
 }
+# The axis the body stands on, checked by eye on head and foot markers: POINT:Y_SCREEN's
+# everywhere except the PhoeniX files (their Y_SCREEN is the default +Z, the data X-up)
+# and the files without it (phasespace, type1: inferred).
+UP = {"others__Gait.c3d": "z", "others__MyCube.c3d": "z", "others__mocap36.c3d": "z",
+      "sample02__pc_int.c3d": "z", "sample13__Dance.c3d": "x", "sample13__golfswing.c3d": "x",
+      "sample20__phasespace_sample.c3d": "z", "sample28__type1.C3D": "y",
+      **{name: "z" for name in EB015}}
 READABLE = [p for p in corpus_files("c3d", "*.c3d", "*.C3D") if p.name != "others__mocap36.c3d"]
 
 
@@ -57,6 +66,30 @@ def test_points_equal_the_packages_own_reader(path):
     assert np.allclose(data.positions, ref, atol=1e-3, rtol=1e-6, equal_nan=True)
 
 
+@pytest.mark.parametrize("path", READABLE, ids=lambda p: p.name)
+def test_parameters_equal_the_packages(path):
+    """Every parameter the c3d package finds, with the same dimensions and bytes."""
+    import c3d
+    with open(path, "rb") as f, warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ours = read_parameters(f, path, path.stat().st_size)
+        f.seek(0)
+        theirs = c3d.Reader(f)
+    keys = {f"{g.name}:{name}": p for g in theirs.group_values() for name, p in g.param_items()}
+    assert set(keys) == set(ours.params)
+    for key, param in keys.items():
+        assert ours.get(key).data == param.bytes and list(ours.get(key).dims) == list(param.dimensions), key
+    assert ours.processor == theirs.proc_type
+
+
+def test_dec_floats_match_the_package():
+    import c3d
+    raw = np.random.default_rng(0).integers(0, 256, 40_000, dtype=np.uint8).tobytes()
+    ours, theirs = dec_to_ieee(raw), c3d.c3d.DEC_to_IEEE_BYTES(raw)
+    normal = np.isfinite(theirs) & (np.abs(theirs) > 1e-37)   # they differ only below DEC's range
+    assert normal.mean() > 0.9 and np.array_equal(ours[normal], theirs[normal])
+
+
 def test_four_encodings_give_the_same_points(corpus):
     reads = {name: read_c3d(corpus / "c3d" / name) for name in EB015}
     ref = reads["sample01__Eb015pr.c3d"]
@@ -74,6 +107,17 @@ def test_labels_units_and_up_axis(corpus):
     data = read_c3d(corpus / "c3d" / "sample01__Eb015pr.c3d")
     assert data.names[:3] == ["RFT1", "RFT2", "RFT3"] and data.up_axis == "z"
     assert 500 < data.height() < 2000          # millimetres: a person's legs and pelvis
+
+
+@pytest.mark.parametrize("name", sorted(UP))
+def test_up_axis_of_every_corpus_file(corpus, name):
+    data = io.load(corpus / "c3d" / name)
+    assert data.up_axis == UP[name] and io.info(corpus / "c3d" / name).up_axis == UP[name]
+    overruled = [w for w in data.meta.get("warnings", []) if "POINT:Y_SCREEN says" in w]
+    assert bool(overruled) == name.startswith("sample13__")
+    # a standing body: its lowest markers are near the floor along the up axis
+    up = data.positions[..., "xyz".index(data.up_axis)]
+    assert np.nanpercentile(up, 1) > -0.05 * data.height()
 
 
 def test_gaps_come_from_the_residual_word(corpus):
@@ -95,10 +139,83 @@ def test_known_bad_phoenix_files_read_with_warnings(corpus):
         assert data.meta["analog"]["channels"] > 0
 
 
-def test_broken_parameter_section_is_one_clear_error(corpus):
+def _repaired_mocap36(corpus, tmp_path):
+    """mocap36.c3d with the description length byte OptiTrack left out of POINT:LABELS put
+    back (at byte 1535, its next-offset one longer), a padding zero of the parameter section
+    dropped so the data block stays where it was: a file the c3d package reads."""
+    raw = bytearray((corpus / "c3d" / "others__mocap36.c3d").read_bytes())
+    labels_offset_field = 0x275
+    assert raw[labels_offset_field - 6:labels_offset_field] == b"LABELS"
+    offset = int.from_bytes(raw[labels_offset_field:labels_offset_field + 2], "little")
+    assert labels_offset_field + offset == 1535
+    raw[labels_offset_field:labels_offset_field + 2] = (offset + 1).to_bytes(2, "little")
+    data_start = (raw[16] + 256 * raw[17] - 1) * 512
+    assert raw[data_start - 1] == 0
+    fixed = raw[:1535] + b"\0" + raw[1535:data_start - 1] + raw[data_start:]
+    path = tmp_path / "mocap36_fixed.c3d"
+    path.write_bytes(bytes(fixed))
+    return path
+
+
+def test_mocap36_missing_description_byte_is_read(corpus, tmp_path):
+    data = io.load(corpus / "c3d" / "others__mocap36.c3d")
+    assert data.names[0] == "Skeleton_Hip2" and data.names[-1] == "Skeleton_RFoot2"
+    assert "warnings" not in data.meta      # the next-offset is right: nothing to warn of
+    ref = _reference(_repaired_mocap36(corpus, tmp_path))
+    assert np.allclose(data.positions, ref, atol=1e-3, rtol=1e-6, equal_nan=True)
+    assert 1500 < data.height() < 1900 and data.up_axis == "z"
+
+
+def _eb015(corpus) -> bytearray:
+    return bytearray((corpus / "c3d" / "sample01__Eb015pr.c3d").read_bytes())
+
+
+def _record_offset(corpus, key: str) -> int:
+    """Where the record of parameter `key` starts in Eb015pr.c3d."""
+    path = corpus / "c3d" / "sample01__Eb015pr.c3d"
+    with open(path, "rb") as f:
+        return read_parameters(f, path, path.stat().st_size).get(key).offset
+
+
+def test_a_bad_next_offset_falls_back_to_the_records_length(corpus, tmp_path):
+    raw = _eb015(corpus)
+    at = _record_offset(corpus, "POINT:USED")
+    raw[at + 6:at + 8] = (30000).to_bytes(2, "little")   # far past the section
+    path = tmp_path / "bad_offset.c3d"
+    path.write_bytes(bytes(raw))
+    data = io.load(path)
+    assert any(f"byte {at + 6}: next-record offset 30000" in w for w in data.meta["warnings"])
+    ref = read_c3d(corpus / "c3d" / "sample01__Eb015pr.c3d")
+    assert data.names == ref.names
+    assert np.array_equal(data.positions, ref.positions, equal_nan=True)
+
+
+def test_a_corrupt_record_keeps_the_parameters_before_it(corpus, tmp_path):
+    raw = _eb015(corpus)
+    at = _record_offset(corpus, "POINT:LABELS")
+    raw[at + 10] = 7                                       # no such parameter type
+    path = tmp_path / "bad_type.c3d"
+    path.write_bytes(bytes(raw))
+    data = io.load(path)
+    assert any(f"byte {at}: parameter record LABELS (type 7" in w for w in data.meta["warnings"])
+    ref = read_c3d(corpus / "c3d" / "sample01__Eb015pr.c3d")
+    assert data.names[0] == "M1" and data.positions.shape == ref.positions.shape
+    assert np.array_equal(data.positions, ref.positions, equal_nan=True)
+
+
+@pytest.mark.parametrize("byte, value, message", [
+    (0, 0, "parameter section at block 0"),
+    (0, 200, "unknown processor type 67 in the parameter header at block 200"),
+    (512 + 3, 99, "unknown processor type 99"),
+])
+def test_a_corrupt_header_is_one_clear_error(corpus, tmp_path, byte, value, message):
+    raw = _eb015(corpus)
+    raw[byte] = value
+    path = tmp_path / "bad.c3d"
+    path.write_bytes(bytes(raw))
     with pytest.raises(FormatError) as e:
-        io.load(corpus / "c3d" / "others__mocap36.c3d")
-    assert e.value.offset is not None and "parameter section" in e.value.message
+        io.load(path)
+    assert e.value.offset is not None and message in e.value.message
     assert "\n" not in str(e.value)
 
 
