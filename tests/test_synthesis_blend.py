@@ -106,6 +106,32 @@ def test_quintic_decay_meets_bollos_conditions():
     assert np.allclose(x[-1], 0.0) and np.allclose(x[-2], 0.0, atol=1e-9)
 
 
+def test_quintic_decay_can_start_with_an_acceleration():
+    x0, v0, a0 = np.array([1.0, -2.0]), np.array([-0.5, 3.0]), np.array([4.0, -1.0])
+    t1, dt = 0.5, 1e-3
+    x = quintic_decay(x0, v0, np.array([-dt, 0.0, dt, t1 - 2 * dt, t1 - dt, t1]), t1, a0)
+    assert np.allclose(x[1], x0) and np.allclose((x[2] - x[0]) / (2 * dt), v0, atol=1e-3)
+    assert np.allclose((x[2] - 2 * x[1] + x[0]) / dt ** 2, a0, atol=1e-2)
+    assert np.allclose(x[-3:], 0.0, atol=1e-5) and x[-1].tolist() == [0.0, 0.0]    # a triple zero
+
+
+def test_inertialization_keeps_as_acceleration_at_the_switch(bandai):
+    """The switch adds no acceleration step: the output's second difference there is A's
+    (up to the decay's own jerk, small over a 1 s window), unlike Bollo's curve."""
+    a = bandai
+    b = align(bandai, 0.3, (5.0, 0.0, -3.0))
+    t = Candidate(40, 120, 0.0, 30)
+    frames = get_synthesizer("inertialize").blend(a, b, t)
+    out = np.concatenate([a.world_positions()[38:40], frames.world_positions()[:2]])
+    own = a.world_positions()[38:42]
+    acc = lambda p: p[2:] - 2 * p[1:-1] + p[:-2]  # noqa: E731
+    jump = np.abs(acc(out) - acc(own)).max()
+    bollo = get_synthesizer("inertialize").blend(a, b, t, decay="bollo").world_positions()[:2]
+    jump_bollo = np.abs(acc(np.concatenate([a.world_positions()[38:40], bollo])) - acc(own)).max()
+    assert np.allclose(out[2], own[2], atol=1e-9)         # the switch frame shows A
+    assert jump < 0.25 * jump_bollo
+
+
 def test_spring_decay_is_critically_damped():
     x = spring_decay(np.array([1.0]), np.array([0.0]), np.linspace(0, 0.3, 50), 0.3)
     assert x[0, 0] == 1.0 and np.all(np.diff(x[:, 0]) <= 1e-12) and x[-1, 0] < 0.01

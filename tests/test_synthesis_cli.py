@@ -34,6 +34,7 @@ def test_transition_writes_the_motion_and_a_json_report(tmp_path):
     report = json.loads(res.output)
     assert [s["method"] for s in report["seams"]] == ["crossfade", "cut", "linear"]
     assert len(report["candidates"]) == 3 and report["picked"] == 1
+    assert all(s["picked"] == 1 for s in report["seams"])
     ours = report["seams"][0]["metrics"]
     assert ours["seam_jerk_ratio"] <= 1.0 and ours["foot_skating_cm_s"] <= ours["source_foot_skating_cm_s"]
     motion = mocapterm.load(out)
@@ -48,6 +49,16 @@ def test_transition_table_and_report_file(tmp_path):
     assert "inertialize" in res.output and "jerk ratio" in res.output
     report = json.loads(rep.read_text())
     assert report["seams"][0]["window_s"] == pytest.approx(0.4, abs=1 / 30)
+    assert report["picked"] == 1 and report["seams"][0]["picked"] == 1
+
+
+def test_transition_pick_names_the_candidate_used(tmp_path):
+    out = tmp_path / "t.bvh"
+    res = run("transition", KICK, BOW, "-o", out, "--pick", "2", "--json")
+    assert res.exit_code == 0, res.output
+    report = json.loads(res.output)
+    assert report["picked"] == 2 and report["seams"][0]["picked"] == 2
+    assert report["seams"][0]["transition"]["cost_cm"] == report["candidates"][1]["cost_cm"]
 
 
 def test_transition_preview_strip(tmp_path):

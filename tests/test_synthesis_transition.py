@@ -11,7 +11,9 @@ from mocapterm.synthesis import contacts as C
 from mocapterm.synthesis import metrics as M
 from mocapterm.synthesis.cleanup import pin_feet
 from mocapterm.synthesis.pairing import in_units
-from mocapterm.synthesis.transition import resized
+from mocapterm.synthesis.cleanup import within_reach
+from mocapterm.synthesis.judge import Judge
+from mocapterm.synthesis.transition import choose_transition, resized, trial_metrics
 
 
 def load(corpus, name):
@@ -68,6 +70,68 @@ def test_auto_window_reports_what_it_tried(salsa):
     assert report.to_json(a.fps)["windows_tried"]
 
 
+@pytest.fixture(scope="module")
+def walks(corpus):
+    return load(corpus, "bandai_walk-turn-left_masculine_001"), load(corpus, "bandai_walk_happy_001")
+
+
+@pytest.mark.parametrize("method", ["crossfade", "inertialize"])
+def test_trial_seams_measure_what_the_whole_stitch_does(walks, method):
+    a, b = walks
+    judge = Judge([a, b], C.foot_joints(a.skeleton))
+    for cand in find_transitions(a, b, n=3):
+        c = resized(cand, 0.5, a.fps, a.n_frames, b.n_frames)
+        trial = trial_metrics(a, b, c, method, judge)
+        _, full = make_transition(a, b, c, method, judge=judge)
+        assert trial["seam_jerk_ratio"] == pytest.approx(full.metrics["seam_jerk_ratio"], rel=1e-6)
+        assert trial["foot_skating_cm_s"] == pytest.approx(full.metrics["foot_skating_cm_s"], abs=1e-6)
+
+
+def test_candidate_and_window_are_chosen_together(walks):
+    a, b = walks
+    cands = find_transitions(a, b, n=5)
+    judge = Judge([a, b], C.foot_joints(a.skeleton))
+    # A candidate that cannot be smooth in front: it is passed over for a smooth one.
+    bad = resized(cands[0], 0.2, a.fps, a.n_frames, b.n_frames)
+    bad = type(bad)(bad.frame_a, bad.frame_b + 20, bad.cost, bad.window, bad.rotation + 2.0, bad.offset)
+    n, chosen, tried = choose_transition(a, b, [bad] + cands, "crossfade", judge, choices=(0.2, 0.3))
+    assert n > 0 and chosen.frame_b != bad.frame_b and min(r for _, r in tried) <= 1.0
+    _, report = make_transition(a, b, [bad] + cands, "crossfade", window_s="auto", judge=judge)
+    assert report.picked > 0 and report.metrics["seam_jerk_ratio"] <= 1.0
+    assert report.to_json(a.fps)["picked"] == report.picked + 1
+    # With a fixed window the first candidate is used as it is.
+    _, fixed = make_transition(a, b, [bad] + cands, "crossfade", window_s=0.2, judge=judge)
+    assert fixed.picked == 0 and fixed.candidate.frame_b == bad.frame_b
+
+
+def test_the_bandai_walks_meet_smoothly_with_every_method(walks):
+    """The issue's pair that ended at 1.01: with the candidate and window chosen together."""
+    a, b = walks
+    cands = find_transitions(a, b, n=5)
+    for method in ("crossfade", "inertialize"):
+        _, reports = compare_methods(a, b, cands, method, window_s="auto")
+        ours = reports[0].metrics
+        assert ours["seam_jerk_ratio"] <= 1.0
+        assert ours["foot_skating_cm_s"] <= ours["source_foot_skating_cm_s"]
+
+
+def test_straight_legs_give_way_along_the_leg_not_at_the_knee():
+    hip = np.zeros(3)
+    straight = np.array([hip, [0, -0.5, 0], [0, -1.0, 0]])          # fully extended, 1 m
+    bent = np.array([hip, [0.2, -0.45, 0], [0, -0.9, 0]])
+    target = np.array([[0.02, -0.98, 0.0]])                         # 2 cm aside, 2 cm up
+    out = within_reach(straight[None], target)[0]
+    assert np.linalg.norm(out - hip) == pytest.approx(1.0)          # keeps its extension
+    assert np.allclose(out / np.linalg.norm(out), target[0] / np.linalg.norm(target[0]))
+    near = np.array([[0.02, -0.88, 0.0]])
+    assert np.allclose(within_reach(bent[None], near), near)         # a bent leg reaches it
+    # Between the two the rule blends: the reach changes smoothly with the leg's extension.
+    legs = np.array([np.array([hip, [0.5 * np.sin(a), -0.5 * np.cos(a), 0], [0, -np.cos(a), 0]])
+                     for a in np.linspace(0.0, 0.4, 200)])
+    reach = np.linalg.norm(within_reach(legs, np.repeat(target, 200, axis=0)), axis=-1)
+    assert np.abs(np.diff(reach)).max() < 0.002
+
+
 def test_resized_windows_keep_the_seam(salsa):
     a, b = salsa
     cand = find_transitions(a, b, n=1)[0]
@@ -112,8 +176,9 @@ def test_pinning_holds_a_planted_foot_still(salsa):
     out, info = pin_feet(a, contacts, feet, [(0, a.n_frames)])
     steps = M.planted_steps_cm_s(out, feet, contacts)
     before = M.planted_steps_cm_s(a, feet, contacts)
-    # Pinned feet stand still, except where a leg would have to stretch past its reach.
-    assert np.median(steps) < 1e-6 and np.percentile(steps, 90) < 0.5 and steps.max() < 5.0
+    # Pinned feet stand still (well under a mm/s), except where a leg would have to stretch
+    # past its reach or bend a near-straight knee (there the foot gives way along the leg).
+    assert np.median(steps) < 0.05 and np.percentile(steps, 90) < 0.5 and steps.max() < 5.0
     assert steps.mean() < 0.05 * before.mean()
     assert all(v["frames"] > 0 for v in info.values())
 

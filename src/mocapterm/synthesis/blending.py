@@ -8,9 +8,11 @@ from the root to the one that carries the trajectory, which are mixed as world t
   plain linear crossfade the reports compare against.
 - inertialize (Bollo, GDC 2018): the output switches to B at the window's first frame and
   carries the offset between A's pose there and B's, which decays to zero over the window
-  with a quintic that starts at the offset and its velocity (so the output keeps A's
-  velocity) and ends with zero value, velocity and acceleration; or with a critically
-  damped spring. Offsets of rotations are rotation vectors; each component decays alone.
+  with a quintic that starts at the offset, its velocity and its acceleration (central
+  differences of A - B around the switch, so the output keeps A's velocity and
+  acceleration: the switch adds no acceleration step) and ends with zero value, velocity
+  and acceleration; or with Bollo's own quintic (velocity only), or a critically damped
+  spring. Offsets of rotations are rotation vectors; each component decays alone.
 - cut: A up to the window's middle frame, B (aligned) from there: the naive baseline.
 """
 
@@ -82,20 +84,27 @@ class Crossfade:
         return _frames(wa, rot, pos, chain, scales)
 
 
-def quintic_decay(x0: np.ndarray, v0: np.ndarray, t: np.ndarray, t1: float) -> np.ndarray:
-    """Bollo's inertialization curve for each component: x(0) = x0, x'(0) = v0, and
-    x = x' = x'' = 0 from t1 on. Returns [len(t), *x0.shape].
+def quintic_decay(x0: np.ndarray, v0: np.ndarray, t: np.ndarray, t1: float,
+                  a0: np.ndarray | None = None) -> np.ndarray:
+    """The offset's decay for each component: x(0) = x0, x'(0) = v0, x''(0) = a0 and
+    x = x' = x'' = 0 from t1 on (the quintic these six conditions fix). Returns
+    [len(t), *x0.shape].
 
-    Where the offset already shrinks (x0 v0 < 0) the blend is shortened to -5 x0 / v0 so
-    it does not overshoot; the initial acceleration is clamped to the offset's sign.
+    With `a0` (the two clips' difference of acceleration at the switch) the output keeps
+    A's acceleration too, so the switch adds no acceleration step: B's own acceleration
+    is blended in over the decay instead of arriving at once. Without it, Bollo's rule:
+    a0 = (-8 v0 t1 - 20 x0) / t1^2, clamped to the offset's sign, and the decay
+    shortened to -5 x0 / v0 where the offset already shrinks (so it does not overshoot).
     """
     x0, v0 = np.asarray(x0, float), np.asarray(v0, float)
     t1c = np.full(x0.shape, float(t1))
-    shrinking = x0 * v0 < 0
-    t1c[shrinking] = np.minimum(t1, -5.0 * x0[shrinking] / v0[shrinking])
-    t1c = np.maximum(t1c, 1e-9)
-    a0 = (-8.0 * v0 * t1c - 20.0 * x0) / t1c ** 2
-    a0 = np.where(a0 * x0 < 0, 0.0, a0)
+    if a0 is None:
+        shrinking = x0 * v0 < 0
+        t1c[shrinking] = np.minimum(t1, -5.0 * x0[shrinking] / v0[shrinking])
+        t1c = np.maximum(t1c, 1e-9)
+        a0 = (-8.0 * v0 * t1c - 20.0 * x0) / t1c ** 2
+        a0 = np.where(a0 * x0 < 0, 0.0, a0)
+    a0 = np.broadcast_to(np.asarray(a0, float), x0.shape)
     ca = -(a0 * t1c ** 2 + 6.0 * v0 * t1c + 12.0 * x0) / (2.0 * t1c ** 5)
     cb = (3.0 * a0 * t1c ** 2 + 16.0 * v0 * t1c + 30.0 * x0) / (2.0 * t1c ** 4)
     cc = -(3.0 * a0 * t1c ** 2 + 12.0 * v0 * t1c + 20.0 * x0) / (2.0 * t1c ** 3)
@@ -112,7 +121,7 @@ def spring_decay(x0: np.ndarray, v0: np.ndarray, t: np.ndarray, t1: float) -> np
     return np.where(tt < t1, x, 0.0)
 
 
-DECAYS = {"quintic": quintic_decay, "spring": spring_decay}
+DECAYS = {"quintic": quintic_decay, "bollo": quintic_decay, "spring": spring_decay}
 
 
 def _rotation_vectors(q: np.ndarray) -> np.ndarray:
@@ -121,21 +130,34 @@ def _rotation_vectors(q: np.ndarray) -> np.ndarray:
     return 2.0 * quat.log(q)
 
 
-def _blend_state(m: Motion, start: int, chain) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Blend-space pose at `start` and its velocity per second (zero at a clip's first frame)."""
-    lo = max(0, start - 1)
-    rot, pos = to_blend_space(m.slice(lo, start + 1), chain)
-    if start == 0:
-        return rot[-1], pos[-1], np.zeros(pos.shape[1:]), np.zeros(pos.shape[1:])
-    omega = _rotation_vectors(quat.mul(rot[1], quat.conj(rot[0]))) * m.fps
-    return rot[-1], pos[-1], omega, (pos[1] - pos[0]) * m.fps
+PRECEDING = 1   # frames the stitch passes before each window: the offset's derivatives there
+
+
+def _offsets(a: Motion, b: Motion, fa: int, fb: int, chain) -> tuple[np.ndarray, np.ndarray]:
+    """Blend-space offsets of A from B (rotation vectors [3, J, 3], positions [3, J, 3]) at
+    the switch's previous, own and next frames (a clip's first frame is extended
+    linearly backwards)."""
+    lo_a, lo_b = (1, 1) if fa > 0 and fb > 0 else (0, 0)
+    ra, pa = to_blend_space(a.slice(fa - lo_a, fa + 2), chain)
+    rb, pb = to_blend_space(b.slice(fb - lo_b, fb + 2), chain)
+    d_rot = _rotation_vectors(quat.mul(ra, quat.conj(rb)))
+    d_pos = pa - pb
+    if not lo_a:
+        d_rot, d_pos = (np.concatenate([2 * d[:1] - d[1:2], d]) for d in (d_rot, d_pos))
+    return d_rot, d_pos
+
+
+def _derivatives(d: np.ndarray, fps: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Value, velocity and acceleration at the middle of three samples (central differences)."""
+    return d[1], (d[2] - d[0]) * 0.5 * fps, (d[2] - 2.0 * d[1] + d[0]) * fps * fps
 
 
 class Inertialize:
     name = "inertialize"
     description = ("switch to B at the window's start; the offset from A decays over the "
-                   "window, keeping A's velocity (Bollo, GDC 2018)")
-    parameters = {"decay": "quintic (default: Bollo's curve) or spring (critically damped)"}
+                   "window, keeping A's velocity and acceleration (Bollo, GDC 2018)")
+    parameters = {"decay": "quintic (default: keeps A's velocity and acceleration), "
+                           "bollo (Bollo's quintic: velocity only) or spring (critically damped)"}
 
     def blend(self, a: Motion, b: Motion, transition, decay: str = "quintic", **options) -> Motion:
         if decay not in DECAYS:
@@ -144,14 +166,17 @@ class Inertialize:
         wb = _window(b, transition.frame_b, k)
         _window(a, transition.frame_a, k)
         chain = _chain(a)
-        ra, pa, wa_rot, va = _blend_state(a, transition.frame_a, chain)
-        rb0, pb0, wb_rot, vb = _blend_state(b, transition.frame_b, chain)
         rb, pb = to_blend_space(wb, chain)
         t = np.arange(k) / a.fps
         t1 = k / a.fps
-        curve = DECAYS[decay]
-        x_rot = curve(_rotation_vectors(quat.mul(ra, quat.conj(rb0))), wa_rot - wb_rot, t, t1)
-        x_pos = curve(pa - pb0, va - vb, t, t1)
+        offsets = []
+        for d in _offsets(a, b, transition.frame_a, transition.frame_b, chain):
+            x0, v0, a0 = _derivatives(d, a.fps)
+            if decay == "quintic":
+                offsets.append(quintic_decay(x0, v0, t, t1, a0))
+            else:
+                offsets.append(DECAYS[decay](x0, v0, t, t1))
+        x_rot, x_pos = offsets
         rot = quat.mul(quat.exp(0.5 * x_rot), rb)
         return _frames(wb, rot, pb + x_pos, chain, wb.scales)
 

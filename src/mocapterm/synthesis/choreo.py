@@ -264,7 +264,7 @@ def choreograph(plan: Plan, clips: list[Motion] | None = None, progress=None) ->
         raise SynthesisError(f"clip {len(clips)}: the transition into it enters past its out time")
     if plan.window == "auto":
         transitions = auto_windows(clips, transitions, start, stop, plan.method, judge,
-                                   min_segment=min_seg, options=plan.synth_options)
+                                   min_segment=min_seg, options=plan.synth_options, cleanup=plan.cleanup)
     stitched = stitch(clips, transitions, start, stop, plan.method, plan.synth_options)
     motion, seams = judge.finish(stitched, transitions, plan.method, cleanup=plan.cleanup)
     segments = _segments(plan, clips, stitched, start, stop, transitions)

@@ -66,17 +66,22 @@ def pin_targets(foot_pos: np.ndarray, planted: np.ndarray, regions, fade, floor:
 
 
 def within_reach(points: np.ndarray, targets: np.ndarray) -> np.ndarray:
-    """Targets pulled toward the hip where they would stretch the leg further than it is
-    already stretched and past REACH of its length: near full extension the knee angle
-    swings wildly for a small reach, so there the foot gives way (and the report sees it)."""
+    """Targets moved along the hip-foot line where reaching them would bend a leg that
+    is near full extension: there the knee moves many times as far as the foot (a 1 cm
+    shorter reach bends a straight leg's knee out by several cm), so the foot gives way
+    along the leg instead (mostly vertically for a standing leg, so the floor-plane pin
+    still holds). A leg past REACH of its length keeps its extension, one below it may
+    not be stretched past REACH, and between them the two rules blend, so nothing jumps."""
     hip = points[:, 0]
     length = ik.bone_lengths(points).sum(axis=-1)
     now = np.linalg.norm(points[:, -1] - hip, axis=-1)
-    limit = np.maximum(now, REACH * length)
     offset = targets - hip
     dist = np.linalg.norm(offset, axis=-1)
-    scale = np.where(dist > limit, limit / np.maximum(dist, 1e-12), 1.0)
-    return hip + offset * scale[:, None]
+    allowed = np.where(dist > REACH * length, np.maximum(now, REACH * length), dist)
+    allowed = np.minimum(dist, allowed)
+    straight = np.clip((now / np.maximum(length, 1e-12) - REACH) / (1.0 - REACH), 0.0, 1.0)
+    want = allowed + straight * (now - allowed)
+    return hip + offset * (want / np.maximum(dist, 1e-12))[:, None]
 
 
 def pin_feet(motion: Motion, contacts: np.ndarray, feet: list[int], regions, *,

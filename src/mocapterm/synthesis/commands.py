@@ -109,11 +109,12 @@ def _deliver(motion, output: Path, report: dict, seams: list[dict], title: str,
               help="Synthesizer: crossfade, inertialize, linear, cut, or a plugin's.")
 @click.option("--window", "window", default="auto", show_default=True, callback=lambda c, p, v: _window_option(v),
               help="Transition length (0.3s, 300ms) or auto (shortest smooth one).")
-@click.option("--decay", type=click.Choice(["quintic", "spring"]), help="Inertialization's offset decay.")
+@click.option("--decay", type=click.Choice(["quintic", "bollo", "spring"]), help="Inertialization's offset decay.")
 @click.option("--candidates", "n_candidates", default=5, show_default=True, type=click.IntRange(1, 100),
               help="How many candidate transitions to search for and report.")
-@click.option("--pick", default=1, show_default=True, type=click.IntRange(1, 100),
-              help="Which candidate to use (1 = the cheapest).")
+@click.option("--pick", type=click.IntRange(1, 100),
+              help="Which candidate to use (1 = the cheapest); default: with --window auto, the "
+                   "cheapest that some window makes smooth, else the cheapest.")
 @click.option("--min-play", default="0.5s", show_default=True,
               help="A plays at least this long before the transition, B after it.")
 @click.option("--no-cleanup", is_flag=True, help="Do not pin planted feet with IK.")
@@ -135,17 +136,23 @@ def transition(clip_a, clip_b, output, method, window, decay, n_candidates, pick
     options = _decay_options(method, decay)
     a, b = _load_motion(clip_a), _load_motion(clip_b)
     search_window = DEFAULT_WINDOW_S if window == "auto" else window
-    cands = find_transitions(a, b, n=max(n_candidates, pick), window_s=search_window,
+    cands = find_transitions(a, b, n=max(n_candidates, pick or 1), window_s=search_window,
                              min_play_s=parse_seconds(min_play, "--min-play"))
     if not cands:
         raise UsageError(f"no transition found from {clip_a.name} into {clip_b.name}: the clips are "
                          f"too short for the window and --min-play {min_play}")
-    if len(cands) < pick:
+    if pick is not None and len(cands) < pick:
         raise UsageError(f"found {len(cands)} candidate transitions, cannot pick number {pick}")
     foot_names = [f.strip() for f in feet.split(",")] if feet else None
-    motion, reports = compare_methods(a, b, cands[pick - 1], method, window_s=window,
+    offered = cands[:n_candidates] if pick is None else cands[pick - 1]
+    motion, reports = compare_methods(a, b, offered, method, window_s=window,
                                       cleanup=not no_cleanup, feet=foot_names, options=options)
-    fps, chosen = motion.fps, cands[pick - 1]
+    fps = motion.fps
+    if pick is None:
+        pick = 1 + reports[0].picked
+    for r in reports:
+        r.picked = pick - 1     # numbered among all the candidates listed
+    chosen = cands[pick - 1]
     seams = [r.to_json(fps) for r in reports]
     report = {"a": str(clip_a), "b": str(clip_b), "fps": fps,
               "frames": motion.n_frames, "duration_s": round(motion.n_frames / fps, 6),

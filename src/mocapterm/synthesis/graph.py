@@ -407,7 +407,7 @@ def walk_graph(graph: MotionGraph, seconds: float, *, seed: int | None = None,
     stop = max(stop, entry)
     judge = Judge(seq_clips, foot_joints(seq_clips[0].skeleton))
     if window == "auto" and transitions:
-        transitions = auto_windows(seq_clips, transitions, first, stop, method, judge)
+        transitions = auto_windows(seq_clips, transitions, first, stop, method, judge, cleanup=cleanup)
     elif window not in (None, "auto"):
         transitions = [resized(t, window, graph.fps, seq_clips[n].n_frames, seq_clips[n + 1].n_frames)
                        for n, t in enumerate(transitions)]

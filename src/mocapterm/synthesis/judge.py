@@ -3,7 +3,8 @@ the foot clean-up through the seams, and one SeamReport per seam (metrics.py).""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from copy import copy
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -29,6 +30,7 @@ class SeamReport:
     metrics: dict
     cleanup: dict | None = None
     windows_tried: list | None = None  # [(seconds, seam jerk ratio)] when the window was auto
+    picked: int | None = None          # which of the candidates offered was used (0: the first)
 
     def to_json(self, fps: float) -> dict:
         out = {"method": self.method, "transition": self.candidate.to_json(fps),
@@ -37,6 +39,8 @@ class SeamReport:
                "output_time_s": round(self.window[0] / fps, 6),
                "metrics": {k: (round(v, 4) if isinstance(v, float) else v) for k, v in self.metrics.items()},
                "cleanup": self.cleanup}
+        if self.picked is not None:
+            out["picked"] = self.picked + 1
         if self.windows_tried is not None:
             out["windows_tried"] = [{"window_s": w, "seam_jerk_ratio": round(r, 4)} for w, r in self.windows_tried]
         return out
@@ -52,6 +56,7 @@ class Judge:
     margin_s: float = DEFAULT_MARGIN_S
     contact_options: dict = field(default_factory=dict)
     stats: list[SourceStats] = field(init=False)
+    fixed_reference: dict | None = field(default=None, init=False)
 
     def __post_init__(self):
         cache: dict[int, SourceStats] = {}
@@ -60,7 +65,20 @@ class Judge:
 
     def reference(self, k: int) -> dict:
         """Reference figures for the seam between clip k and clip k + 1."""
+        if self.fixed_reference is not None:
+            return self.fixed_reference
         return pooled([self.stats[k], self.stats[k + 1]])
+
+    def excerpt(self, k: int, a_span: tuple[int, int], b_span: tuple[int, int]) -> "Judge":
+        """A judge of frames [a_span) of clip k and [b_span) of clip k + 1, for trial seams
+        made on those excerpts: the clips' own contacts, sliced, and the whole clips'
+        reference figures (so a trial's metrics are the full stitch's)."""
+        sub = copy(self)
+        sub.fixed_reference = self.reference(k)
+        sub.clips = [self.clips[k].slice(*a_span), self.clips[k + 1].slice(*b_span)]
+        sub.stats = [replace(self.stats[k], contacts=self.stats[k].contacts[slice(*a_span)]),
+                     replace(self.stats[k + 1], contacts=self.stats[k + 1].contacts[slice(*b_span)])]
+        return sub
 
     def contacts(self, stitched: Stitched) -> np.ndarray:
         """The output's contact flags, carried from the frames it shows. Inside a window a

@@ -22,6 +22,7 @@ from ..core import quat
 from ..core.motion import Motion
 from .alignment import align, up_rotation
 from .base import get_synthesizer
+from .blending import PRECEDING
 from .pairing import SynthesisError, clip_label
 from .search import Candidate
 
@@ -105,10 +106,10 @@ def stitch(clips: list[Motion], transitions: list[Candidate], start: int = 0, st
         if k == len(transitions):
             break
         t = transitions[k]
-        # One frame before each window too: inertialization reads the velocity there.
-        a = _placed(clip, placements[k], t.frame_a - 1, t.frame_a + t.window)
-        b = _placed(clips[k + 1], placements[k + 1], t.frame_b - 1, t.frame_b + t.window)
-        local = replace(t, frame_a=min(1, t.frame_a), frame_b=min(1, t.frame_b))
+        # A few frames before each window too: inertialization reads velocities there.
+        a = _placed(clip, placements[k], t.frame_a - PRECEDING, t.frame_a + t.window)
+        b = _placed(clips[k + 1], placements[k + 1], t.frame_b - PRECEDING, t.frame_b + t.window)
+        local = replace(t, frame_a=min(PRECEDING, t.frame_a), frame_b=min(PRECEDING, t.frame_b))
         frames = synth.blend(a, b, local, **(options or {}))
         if frames.n_frames != t.window:
             raise SynthesisError(f"synthesizer {method!r} made {frames.n_frames} frames for a "

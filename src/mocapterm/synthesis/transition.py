@@ -5,23 +5,28 @@
 measures the seam (metrics.py). ``compare_methods`` does it for several methods on the
 same candidate, so a report shows a crossfade beside a naive cut and a linear crossfade.
 
-``window_s="auto"`` tries the windows of AUTO_WINDOWS_S, shortest first, on an excerpt
-around the seam and keeps the first whose seam jerk ratio is at most 1 (else the
-smoothest): a short blend where the clips meet well, a longer one where they do not.
+``window_s="auto"`` tries the windows of AUTO_WINDOWS_S, shortest first, on excerpts
+around the seam (feet cleaned, as in the output) and keeps the first whose seam jerk ratio
+is at most 1: a short blend where the clips meet well, a longer one where they do not.
+Given several candidates it tries them cheapest first and takes the first that some
+window makes smooth (else the smoothest seam of all): the pose distance ranks the
+candidates, the seam metric accepts one.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import replace
 
 import numpy as np
 
 from ..core.motion import Motion
-from .contacts import cm_per_unit, foot_joints
+from .blending import PRECEDING
+from .contacts import foot_joints
 from .features import window_frames
 from .judge import Judge, SeamReport
-from .metrics import DEFAULT_MARGIN_S, peak_accelerations_cm, seam_region
-from .pairing import prepare_pair
+from .metrics import DEFAULT_MARGIN_S
+from .pairing import SynthesisError, prepare_pair
 from .search import Candidate
 from .stitching import stitch
 
@@ -41,32 +46,48 @@ def resized(candidate: Candidate, window_s: float | None, fps: float, n_a: int, 
     return replace(candidate, frame_a=fa, frame_b=fb, window=k)
 
 
-def excerpt_jerk_ratio(a: Motion, b: Motion, candidate: Candidate, method: str, reference: dict,
-                       margin_s: float = DEFAULT_MARGIN_S, options: dict | None = None) -> float:
-    """Seam jerk ratio of a transition made on excerpts of A and B around it (cheap)."""
-    pad = int(round(margin_s * a.fps)) + 2
-    lo_a, lo_b = max(0, candidate.frame_a - pad), max(0, candidate.frame_b - 1)
+EXCERPT_PAD_S = 1.0    # clip time kept beyond a seam region in trials: room for the feet's fades
+
+
+def _run_start(contacts: np.ndarray, frame: int) -> int:
+    """The first frame of the contact runs (any foot) that hold `frame`, else `frame`."""
+    held = contacts[frame] if 0 <= frame < len(contacts) else np.zeros(contacts.shape[1:], bool)
+    start = frame
+    for foot in np.flatnonzero(held):
+        free = np.flatnonzero(~contacts[:frame, foot])
+        start = min(start, int(free[-1]) + 1 if len(free) else 0)
+    return start
+
+
+def trial_metrics(a: Motion, b: Motion, candidate: Candidate, method: str, judge: Judge, k: int = 0, *,
+                  cleanup: bool = True, options: dict | None = None) -> dict:
+    """The seam metrics of a transition from clip k (a) into clip k + 1 (b) made on
+    excerpts around it, feet cleaned as in the full stitch: cheap enough to try many.
+
+    The excerpts keep EXCERPT_PAD_S beyond the seam region, and A's reaches back to the
+    start of any contact under way there, so a pinned foot lands where it does in the
+    whole stitch."""
+    pad = int(round((judge.margin_s + EXCERPT_PAD_S) * a.fps)) + 2
+    lo_a = _run_start(judge.stats[k].contacts, max(0, candidate.frame_a - pad))
     hi_a = candidate.frame_a + candidate.window
+    lo_b = max(0, candidate.frame_b - PRECEDING)
     hi_b = min(b.n_frames, candidate.frame_b + candidate.window + pad)
     local = replace(candidate, frame_a=candidate.frame_a - lo_a, frame_b=candidate.frame_b - lo_b)
     ex_b = b.slice(lo_b, hi_b)
     st = stitch([a.slice(lo_a, hi_a), ex_b], [local], 0, ex_b.n_frames, method, options)
-    r0, r1 = seam_region(*st.windows[0], st.motion.n_frames, a.fps, margin_s)
-    cm = st.motion.world_positions()[max(0, r0 - 1):r1 + 1] * cm_per_unit(a.skeleton)
-    peak = peak_accelerations_cm(cm, a.fps)
-    ref = reference["acceleration_p99_cm_s2"]
-    return float(peak.max()) / ref if peak.size and ref > 0 else 0.0
+    sub = judge.excerpt(k, (lo_a, hi_a), (lo_b, hi_b))
+    return sub.finish(st, [local], method, cleanup=cleanup)[1][0].metrics
 
 
-def choose_window(a: Motion, b: Motion, candidate: Candidate, method: str, reference: dict, *,
-                  choices=AUTO_WINDOWS_S, margin_s: float = DEFAULT_MARGIN_S,
+def choose_window(a: Motion, b: Motion, candidate: Candidate, method: str, judge: Judge, k: int = 0, *,
+                  choices=AUTO_WINDOWS_S, cleanup: bool = True,
                   options: dict | None = None) -> tuple[Candidate, list]:
-    """The shortest window of `choices` whose seam jerk ratio is <= 1 (else the smoothest),
-    and every (seconds, ratio) tried."""
+    """The shortest window of `choices` whose seam jerk ratio (feet cleaned) is <= 1, else
+    the smoothest, and every (seconds, ratio) tried."""
     tried, best = [], None
     for seconds in sorted(choices):
         c = resized(candidate, seconds, a.fps, a.n_frames, b.n_frames)
-        ratio = excerpt_jerk_ratio(a, b, c, method, reference, margin_s, options)
+        ratio = trial_metrics(a, b, c, method, judge, k, cleanup=cleanup, options=options)["seam_jerk_ratio"]
         tried.append((seconds, ratio))
         if best is None or ratio < best[1]:
             best = (c, ratio)
@@ -75,9 +96,25 @@ def choose_window(a: Motion, b: Motion, candidate: Candidate, method: str, refer
     return best[0], tried
 
 
+def choose_transition(a: Motion, b: Motion, candidates: list[Candidate], method: str, judge: Judge,
+                      k: int = 0, **kwargs) -> tuple[int, Candidate, list]:
+    """The window and the candidate chosen together: the cheapest candidate (by pose
+    distance) that some window of choose_window makes smooth (jerk ratio <= 1), else the
+    smoothest of all. Returns (index, resized candidate, its windows tried)."""
+    best = None
+    for n, cand in enumerate(candidates):
+        c, tried = choose_window(a, b, cand, method, judge, k, **kwargs)
+        ratio = min(r for _, r in tried)
+        if ratio <= 1.0:
+            return n, c, tried
+        if best is None or ratio < best[0]:
+            best = (ratio, n, c, tried)
+    return best[1:]
+
+
 def auto_windows(clips: list[Motion], transitions: list[Candidate], start: int, stop: int,
                  method: str, judge: Judge, *, min_segment: int = 0, options: dict | None = None,
-                 choices=AUTO_WINDOWS_S) -> list[Candidate]:
+                 choices=AUTO_WINDOWS_S, cleanup: bool = True) -> list[Candidate]:
     """choose_window for each transition of a stitch in turn, among the windows that keep
     every segment at least `min_segment` frames long (the next transition as it stands)."""
     out = list(transitions)
@@ -90,40 +127,46 @@ def auto_windows(clips: list[Motion], transitions: list[Candidate], start: int, 
             return c.frame_a - entry >= min_segment and leave - (c.frame_b + c.window) >= min_segment
         fitting = [w for w in choices if fits(resized(t, w, a.fps, a.n_frames, b.n_frames))]
         if fitting:
-            out[n], _ = choose_window(a, b, t, method, judge.reference(n), choices=fitting,
-                                      margin_s=judge.margin_s, options=options)
+            out[n], _ = choose_window(a, b, t, method, judge, n, choices=fitting, cleanup=cleanup,
+                                      options=options)
     return out
 
 
-def make_transition(a: Motion, b: Motion, candidate: Candidate, method: str = "crossfade", *,
-                    window_s: float | str | None = None, cleanup: bool = True,
-                    feet: list[str] | None = None, options: dict | None = None,
-                    judge: Judge | None = None,
+def make_transition(a: Motion, b: Motion, candidate: Candidate | Sequence[Candidate],
+                    method: str = "crossfade", *, window_s: float | str | None = None,
+                    cleanup: bool = True, feet: list[str] | None = None,
+                    options: dict | None = None, judge: Judge | None = None,
                     margin_s: float = DEFAULT_MARGIN_S) -> tuple[Motion, SeamReport]:
     """A[:frame_a] + transition + B[frame_b + window:] as one motion, and its seam report.
 
     `method` names a registered synthesizer (crossfade, linear, inertialize, cut, or a
     plugin's); `options` go to it (e.g. {"decay": "spring"}); `window_s` (seconds, or
-    "auto") changes the window length around the same seam. With `cleanup`, planted feet
-    are pinned with IK.
+    "auto") changes the window length around the same seam. `candidate` may be a list
+    (best first, as find_transitions returns them): with an auto window the candidate and
+    the window are chosen together (choose_transition), else the first is used; the
+    report's `picked` says which. With `cleanup`, planted feet are pinned with IK.
     """
     a, b = prepare_pair(a, b)
+    candidates = [candidate] if isinstance(candidate, Candidate) else list(candidate)
+    if not candidates:
+        raise SynthesisError("make_transition needs at least one candidate transition")
     if judge is None:
         judge = Judge([a, b], foot_joints(a.skeleton, feet), margin_s)
-    tried = None
+    tried, picked = None, 0
     if window_s == "auto":
-        candidate, tried = choose_window(a, b, candidate, method, judge.reference(0),
-                                         margin_s=judge.margin_s, options=options)
+        picked, chosen, tried = choose_transition(a, b, candidates, method, judge, cleanup=cleanup,
+                                                  options=options)
     else:
-        candidate = resized(candidate, window_s, a.fps, a.n_frames, b.n_frames)
-    stitched = stitch([a, b], [candidate], 0, b.n_frames, method, options)
-    motion, reports = judge.finish(stitched, [candidate], method, cleanup=cleanup)
+        chosen = resized(candidates[0], window_s, a.fps, a.n_frames, b.n_frames)
+    stitched = stitch([a, b], [chosen], 0, b.n_frames, method, options)
+    motion, reports = judge.finish(stitched, [chosen], method, cleanup=cleanup)
     reports[0].windows_tried = tried
+    reports[0].picked = picked
     return motion, reports[0]
 
 
-def compare_methods(a: Motion, b: Motion, candidate: Candidate, method: str = "crossfade", *,
-                    baselines=BASELINES, feet: list[str] | None = None,
+def compare_methods(a: Motion, b: Motion, candidate: Candidate | Sequence[Candidate],
+                    method: str = "crossfade", *, baselines=BASELINES, feet: list[str] | None = None,
                     margin_s: float = DEFAULT_MARGIN_S, **kwargs) -> tuple[Motion, list[SeamReport]]:
     """The transition by `method` (cleaned up), then the baselines on the same candidate
     and window (not cleaned: a naive cut and a plain linear crossfade as they are)."""
@@ -133,5 +176,7 @@ def compare_methods(a: Motion, b: Motion, candidate: Candidate, method: str = "c
     reports = [report]
     for name in baselines:
         if name != method:
-            reports.append(make_transition(a, b, report.candidate, name, cleanup=False, judge=judge)[1])
+            base = make_transition(a, b, report.candidate, name, cleanup=False, judge=judge)[1]
+            base.picked = report.picked
+            reports.append(base)
     return motion, reports
