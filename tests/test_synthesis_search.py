@@ -35,6 +35,29 @@ def test_matrix_equals_the_pair_by_pair_distance(salsa):
     assert np.abs(d32 - explicit).max() < 1e-5 * explicit.max()
 
 
+def test_exact_patches_equal_the_pair_by_pair_distance(salsa):
+    a, b = salsa
+    fa, fb = S.pair_features(a.slice(0, 400), b.slice(0, 400))
+    k, radius = 30, 3
+    ia, jb = np.array([10, 200, 350]), np.array([300, 5, 180])
+    patches = S.exact_patches(fa, fb, ia, jb, k, radius)
+    d = np.arange(-radius, radius + 1)
+    for c in range(len(ia)):
+        ii, jj = np.meshgrid(ia[c] + d, jb[c] + d, indexing="ij")
+        explicit = S.window_costs(fa, fb, ii.ravel(), jj.ravel(), np.arange(k))[0].reshape(ii.shape)
+        assert np.allclose(patches[c], explicit, rtol=1e-9, atol=1e-12)
+
+
+def test_refining_stays_put_in_a_valley_of_equal_costs(salsa):
+    """A clip against a copy of itself: every cell of the diagonal costs 0, and a refined
+    candidate stays where it is instead of walking along the valley."""
+    a = salsa[0].slice(0, 500)
+    fa, fb = S.pair_features(a, a.copy())
+    ia, jb = np.array([100, 250]), np.array([100, 250])
+    ri, rj = S._refine(fa, fb, ia, jb, 36, (0, 465), (0, 465), False)
+    assert ri.tolist() == [100, 250] and rj.tolist() == [100, 250]
+
+
 def test_a_rigidly_moved_copy_is_found_with_its_alignment(salsa):
     a = salsa[0].slice(0, 900)
     turn, shift = 0.7, (1.5, 0.0, -2.0)

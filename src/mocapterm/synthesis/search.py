@@ -15,9 +15,10 @@ scored with two GEMMs and a few array passes: no Python loop over pairs or frame
 
 The search samples each window at up to ``samples`` frames, in float32, on the joints that
 weigh at least a quarter of the mean (features.main_joints); the best candidates are then
-scored again with every joint on every frame of their window in float64
-(:func:`window_costs`, which computes the aligned distance directly, pair by pair, the way
-the paper writes it: it is also the naive baseline of the benchmark).
+moved to the exact cost's local minimum (every joint on every frame of the window, in
+float64: :func:`exact_patches`, the same closed form on 5 x 5 patches of cells around
+each) and scored by :func:`window_costs`, which computes the aligned distance directly,
+pair by pair, the way the paper writes it (it is also the naive baseline of the benchmark).
 Local minima of D are the candidates (Motion Graphs' choice); the best N are returned,
 each at least a window apart from a better one, with the cost as an RMS distance in cm.
 """
@@ -302,15 +303,15 @@ def search_features(fa: PoseFeatures, fb: PoseFeatures, k: int, *, n: int = 5,
     with threadpool_limits(limits=1, user_api="blas"):
         r, c, v = best_minima(blocks, limit, max_d, row_ids=row_ids, col_ids=np.arange(b0, b1),
                               band=k if same_clip else 0)
-    if len(r) == 0:
-        return []
-    # Re-score the best few hundred exactly (every frame of the window, float64).
-    sep = k if separation is None else separation
-    keep = pick_separated(r, c, v, 2 * n + 8, sep)
-    ia, jb = row_ids[r[keep]], c[keep] + b0
-    if a_starts is None:
-        ia, jb = _refine(fa, fb, ia, jb, k, (a0, a1), (b0, b1), same_clip)
-    exact, turn, shift = window_costs(fa, fb, ia, jb, np.arange(k))
+        if len(r) == 0:
+            return []
+        # Re-score the best few dozen exactly (every frame of the window, float64).
+        sep = k if separation is None else separation
+        keep = pick_separated(r, c, v, 2 * n + 8, sep)
+        ia, jb = row_ids[r[keep]], c[keep] + b0
+        if a_starts is None:
+            ia, jb = _refine(fa, fb, ia, jb, k, (a0, a1), (b0, b1), same_clip)
+        exact, turn, shift = window_costs(fa, fb, ia, jb, np.arange(k))
     cost = to_cm(exact)
     if max_cost_cm is not None:
         ok = cost <= max_cost_cm
@@ -319,22 +320,84 @@ def search_features(fa: PoseFeatures, fb: PoseFeatures, k: int, *, n: int = 5,
     return [(int(ia[m]), int(jb[m]), float(cost[m]), float(turn[m]), complex(shift[m])) for m in best]
 
 
-def _refine(fa, fb, ia, jb, k, a_lim, b_lim, same_clip, steps: int = 16):
-    """Walk each (i, j) downhill on the exact cost (3 x 3 neighbourhoods) to its local
-    minimum: the search's sampled, float32 minimum can sit a frame or two off it."""
-    di, dj = (g.ravel() for g in np.meshgrid(np.arange(-1, 2), np.arange(-1, 2), indexing="ij"))
-    rows = np.arange(len(ia))
+def _window_means(x: np.ndarray, k: int, count: int) -> np.ndarray:
+    """Means over k consecutive samples along axis 1: [C, count] from [C, count + k - 1]."""
+    c = np.cumsum(x, axis=1)
+    c = np.concatenate([np.zeros_like(c[:, :1]), c], axis=1)
+    return (c[:, k:k + count] - c[:, :count]) / k
+
+
+def exact_patches(fa: PoseFeatures, fb: PoseFeatures, ia: np.ndarray, jb: np.ndarray, k: int,
+                  radius: int) -> np.ndarray:
+    """The exact D (m^2: every joint, every frame of the window, float64) of the cells
+    (ia + di, jb + dj), |di|, |dj| <= radius, around each (ia, jb): [C, P, P], P = 2 radius + 1.
+
+    The same closed form as cost_blocks, on each centre's small frame-by-frame products (one
+    batched GEMM for all centres); frames past a clip's end are clamped to it, so the
+    caller masks the cells whose windows leave the clip."""
+    size = 2 * radius + 1
+    span = np.arange(size + k - 1) - radius
+    fr_a = np.clip(ia[:, None] + span, 0, fa.n_frames - 1)
+    fr_b = np.clip(jb[:, None] + span, 0, fb.n_frames - 1)
+
+    def stacked(f, frames):
+        floor = f.floor[frames]
+        z = np.concatenate([floor, f.floor_vel[frames]], axis=-1)
+        y = np.concatenate([f.up[frames], f.up_vel[frames]], axis=-1)
+        energy = (z.real ** 2 + z.imag ** 2).sum(axis=-1) + (y * y).sum(axis=-1)
+        return z, y, floor @ f.sqrt_w, energy
+    za, ya, ca, ea = stacked(fa, fr_a)
+    zb, yb, cb, eb = stacked(fb, fr_b)
+    g = np.matmul(za.conj(), zb.transpose(0, 2, 1))          # [C, L, L]
+    gy = np.matmul(ya, yb.transpose(0, 2, 1))
+    h = np.zeros((len(ia), size, size), complex)
+    y = np.zeros((len(ia), size, size))
+    for f in range(k):      # a loop over the window's frames (a few dozen), not over pairs
+        h += g[:, f:f + size, f:f + size]
+        y += gy[:, f:f + size, f:f + size]
+    ma, mb = _window_means(ca, k, size), _window_means(cb, k, size)
+    h = h / k - ma.conj()[:, :, None] * mb[:, None, :]
+    e_a = _window_means(ea, k, size) - np.abs(ma) ** 2
+    e_b = _window_means(eb, k, size) - np.abs(mb) ** 2
+    return e_a[:, :, None] + e_b[:, None, :] - 2.0 * y / k - 2.0 * np.abs(h)
+
+
+REFINE_RADIUS = 2
+TIE_M2 = 1e-12       # costs closer than this (m^2, i.e. 1e-8 cm^2) are equal: rounding only
+
+
+def _refine(fa, fb, ia, jb, k, a_lim, b_lim, same_clip, radius: int = REFINE_RADIUS,
+            steps: int = 16):
+    """Move each (i, j) to the exact cost's minimum over the patch of cells within
+    `radius` of it, again from there while that minimum lies on the patch's border (so
+    each ends on a local minimum of the exact cost): the search's sampled, float32
+    minimum can sit a frame or two off it. Only the cells still moving are recomputed."""
+    ia, jb = ia.copy(), jb.copy()
+    steps_d = np.arange(-radius, radius + 1)
+    size = len(steps_d)
+    active = np.ones(len(ia), bool)
     for _ in range(steps):
-        ci = np.clip(ia[:, None] + di, a_lim[0], a_lim[1] - 1)
-        cj = np.clip(jb[:, None] + dj, b_lim[0], b_lim[1] - 1)
-        cost = window_costs(fa, fb, ci.ravel(), cj.ravel(), np.arange(k))[0].reshape(ci.shape)
-        if same_clip:
-            cost[np.abs(ci - cj) < k] = np.inf
-        best = np.argmin(cost, axis=1)
-        ni, nj = ci[rows, best], cj[rows, best]
-        if np.array_equal(ni, ia) and np.array_equal(nj, jb):
+        idx = np.flatnonzero(active)
+        if len(idx) == 0:
             break
-        ia, jb = ni, nj
+        d = exact_patches(fa, fb, ia[idx], jb[idx], k, radius)
+        ci, cj = ia[idx, None] + steps_d, jb[idx, None] + steps_d
+        bad = (((ci < a_lim[0]) | (ci >= a_lim[1]))[:, :, None]
+               | ((cj < b_lim[0]) | (cj >= b_lim[1]))[:, None, :])
+        if same_clip:
+            bad |= np.abs(ci[:, :, None] - cj[:, None, :]) < k
+        d[bad] = np.inf
+        flat = d.reshape(len(idx), -1)
+        best = np.argmin(flat, axis=1)
+        rows = np.arange(len(idx))
+        # Stay on ties (a valley of equal costs, e.g. a clip against a copy of itself).
+        best[flat[rows, best] >= flat[rows, (size * size) // 2] - TIE_M2] = (size * size) // 2
+        p, q = np.unravel_index(best, (size, size))
+        ni, nj = ci[rows, p], cj[rows, q]
+        moved = (ni != ia[idx]) | (nj != jb[idx])
+        border = (p == 0) | (p == size - 1) | (q == 0) | (q == size - 1)
+        ia[idx], jb[idx] = ni, nj
+        active[idx] = moved & border
     return ia, jb
 
 
