@@ -13,7 +13,8 @@ under the bound, measured on the decoded motion itself (not estimated).
 4. ``ChunkRefiner``: the same ascent within each chunk, over a coarser offset of each
    animated track's grid for that chunk alone.
 Every trial decodes exactly as the decoder will (one track changed at a time) and measures
-the virtual-vertex error of all joints over all frames with batched FK.
+the virtual-vertex error over all frames (``vbr_probe``: only the changed joint's subtree,
+from its parent's cached world transform); bit costs are computed only when compared.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core import units as _units
-from . import metrics
+from .vbr_probe import Probe
 from .vbr_stream import MAX_OFFSET, plan
 from .vbr_tracks import ANIMATED, DEFAULT, ROTATION, SCALE, TRANSLATION, Quantized, Track, code_for_step
 
@@ -42,22 +43,6 @@ def leverage(motion, shell: np.ndarray) -> np.ndarray:
     return lev
 
 
-class _Probe:
-    """The original's virtual vertices, and the error of a candidate against them."""
-
-    def __init__(self, motion, shell):
-        self.parents = motion.skeleton.parents
-        self.shell = shell
-        self.target = metrics.vertex_positions(*metrics.object_transforms(
-            self.parents, motion.rotations, motion.translations, motion.scales), shell)
-
-    def max_error(self, rot, trans, scales) -> float:
-        got = metrics.vertex_positions(*metrics.object_transforms(self.parents, rot, trans, scales),
-                                       self.shell)
-        d = got - self.target
-        return float(np.sqrt(np.einsum("...k,...k->...", d, d).max(initial=0.0)))
-
-
 class Search:
     def __init__(self, motion, tracks: list[Track], max_error_cm: float, shell: np.ndarray,
                  chunks: list[tuple[int, int]]):
@@ -65,20 +50,23 @@ class Search:
         self.tracks = tracks
         self.chunks = chunks
         self.eps = max_error_cm * _units.scale("cm", motion.skeleton.units)
-        self.probe = _Probe(motion, shell)
-        self._cache: dict[tuple[int, int], tuple[Quantized, int]] = {}
-        self.rot = motion.rotations.copy()
-        self.trans = motion.translations.copy()
-        self.scales = None if motion.scales is None else motion.scales.copy()
-        self.evaluations = 0
+        self.probe = Probe.of(motion, shell, self.eps)
+        self._cache: dict[tuple[int, int], Quantized] = {}
+        self._bits_cache: dict[tuple[int, int], int] = {}
 
     # --- one track on one grid ------------------------------------------------------------
-    def quantized(self, i: int, code: int) -> tuple[Quantized, int]:
+    def quantized(self, i: int, code: int) -> Quantized:
         key = (i, code)
         if key not in self._cache:
-            q = self.tracks[i].quantize(code)
-            self._cache[key] = (q, self._bits(q))
+            self._cache[key] = self.tracks[i].quantize(code)
         return self._cache[key]
+
+    def cost(self, i: int, code: int) -> int:
+        """Bits of track i on grid `code` (computed only when the ascent asks)."""
+        key = (i, code)
+        if key not in self._bits_cache:
+            self._bits_cache[key] = self._bits(self.quantized(i, code))
+        return self._bits_cache[key]
 
     def _bits(self, q: Quantized) -> int:
         if q.kind == DEFAULT:
@@ -89,17 +77,9 @@ class Search:
         bits = 2 + 8 + (30 if q.ref is not None else 0)
         return bits + sum(plan(q.indices[a:b]).bits for a, b in self.chunks)
 
-    def _array(self, kind):
-        return {ROTATION: self.rot, TRANSLATION: self.trans, SCALE: self.scales}[kind]
-
-    def _set(self, i: int, q: Quantized) -> None:
-        t = self.tracks[i]
-        self._array(t.kind)[:, t.joint] = q.decoded
-
     # --- the search -----------------------------------------------------------------------
     def feasible(self) -> bool:
-        self.evaluations += 1
-        return self.probe.max_error(self.rot, self.trans, self.scales) <= self.eps * (1 - 1e-9)
+        return self.probe.feasible()
 
     def start_codes(self, lev: np.ndarray) -> np.ndarray:
         out = []
@@ -110,7 +90,9 @@ class Search:
 
     def apply(self, codes: np.ndarray) -> None:
         for i, c in enumerate(codes):
-            self._set(i, self.quantized(i, int(c))[0])
+            t = self.tracks[i]
+            self.probe.set(t.kind, t.joint, self.quantized(i, int(c)).decoded)
+        self.probe.refresh()
 
     def run(self, lev: np.ndarray) -> list[Quantized]:
         base = self.start_codes(lev)
@@ -129,23 +111,20 @@ class Search:
         self.apply(codes)
         for delta in _ASCENT_DELTAS:
             codes = self._ascend(codes, delta)
-        return [self.quantized(i, int(c))[0] for i, c in enumerate(codes)]
+        return [self.quantized(i, int(c)) for i, c in enumerate(codes)]
 
     def _ascend(self, codes: np.ndarray, delta: int) -> np.ndarray:
-        cost = np.array([self.quantized(i, int(c))[1] for i, c in enumerate(codes)])
+        cost = np.array([self.cost(i, int(c)) for i, c in enumerate(codes)])
         for i in np.argsort(-cost, kind="stable"):
             if cost[i] <= 2 or codes[i] + delta > 255:
                 continue
-            q_new, b_new = self.quantized(i, int(codes[i]) + delta)
+            b_new = self.cost(i, int(codes[i]) + delta)
             if b_new >= cost[i]:
                 continue
-            q_old = self.quantized(i, int(codes[i]))[0]
-            self._set(i, q_new)
-            if self.feasible():
+            t = self.tracks[i]
+            if self.probe.try_track(t.kind, t.joint, self.quantized(i, int(codes[i]) + delta).decoded):
                 codes[i] += delta
                 cost[i] = b_new
-            else:
-                self._set(i, q_old)
         return codes
 
 
@@ -158,21 +137,12 @@ class ChunkRefiner:
         self.search, self.rows = search, rows
         self.animated = [i for i, q in enumerate(chosen) if q.kind == ANIMATED]
         self.codes = {i: chosen[i].code for i in self.animated}
-        m = search.motion
-        part = m.slice(rows.start, rows.stop)
-        self.probe = _Probe(part, search.probe.shell)
-        self.arrays = {ROTATION: search.rot[rows].copy(), TRANSLATION: search.trans[rows].copy(),
-                       SCALE: None if search.scales is None else search.scales[rows].copy()}
-        self.eps = search.eps
+        self.probe = search.probe.part(rows)
 
     def _try(self, i: int, offset: int):
         t = self.search.tracks[i]
         q = t.animated_rows(self.codes[i] + offset, self.rows)
         return q, plan(q.indices).bits
-
-    def _feasible(self) -> bool:
-        a = self.arrays
-        return self.probe.max_error(a[ROTATION], a[TRANSLATION], a[SCALE]) <= self.eps * (1 - 1e-9)
 
     def run(self) -> tuple[list[Quantized], np.ndarray]:
         offsets = np.zeros(len(self.animated), np.int64)
@@ -187,9 +157,6 @@ class ChunkRefiner:
                 if bits >= best[k][1]:
                     continue
                 t = self.search.tracks[i]
-                self.arrays[t.kind][:, t.joint] = q.decoded
-                if self._feasible():
+                if self.probe.try_track(t.kind, t.joint, q.decoded):
                     offsets[k], best[k] = new, (q, bits)
-                else:
-                    self.arrays[t.kind][:, t.joint] = best[k][0].decoded
         return [q for q, _ in best], offsets
