@@ -61,9 +61,9 @@ class VBRCodec(Codec):
         if motion.n_frames:
             search = Search(motion, tracks, params["max_error"], shell, chunks)
             chosen = search.run(leverage(motion, shell))
-            for a, b in chunks:
-                parts, offsets = ChunkRefiner(search, chosen, slice(a, b)).run()
-                out.append(write_chunk([plan(q.indices) for q in parts], offsets))
+            indices, offsets = ChunkRefiner(search, chosen).run()
+            for c, (a, b) in enumerate(chunks):
+                out.append(write_chunk([plan(n[a:b]) for n in indices], offsets[c]))
         codec_data = _write_clip(tracks, chosen, motion.scales is not None)
         return Encoded(codec_data, out, [b - a for a, b in chunks])
 

@@ -2,26 +2,33 @@
 the original, measured incrementally.
 
 A track of joint j moves only the vertices of j's subtree, and the candidate as a whole is
-known to be within the bound before the change (the search only keeps feasible states). So
-a trial measures the subtree alone: forward kinematics from j's parent (its cached world
-transform stands in as the root) down the subtree, then the vertices of the subtree's
-joints. A leaf's trial costs one joint, not the skeleton.
+known to be within the bound before the change (the search keeps only feasible states), so
+a trial measures the subtree alone:
+- a rotation or translation of j moves its whole subtree rigidly (every vertex below j is
+  j's world position plus j's world rotation applied to a vector that j's own rotation and
+  translation do not change, scale included in ACL's qvv chain). The trial rotates and
+  shifts the cached vertices of the subtree by that one per-frame rigid motion: no FK.
+- a scale of j changes the subtree's shape: FK from j's parent (its cached world transform
+  stands in as the root) down the subtree.
+Kept changes update the cached vertices and world transforms; ``refresh`` recomputes them
+from scratch (the search calls it between passes, so rounding does not accumulate).
 
 Vertices are the joint's position plus its rotation matrix columns times shell x world
-scale (the same points as ``metrics.vertex_positions``, without a quaternion rotation per
-vertex).
+scale (the points of ``metrics.vertex_positions``, without a quaternion rotation per vertex).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from ..core import quat
 from . import metrics
 from .vbr_tracks import ROTATION, SCALE, TRANSLATION
 
 
 def _axes(q: np.ndarray) -> np.ndarray:
-    """Columns of the rotation matrices of unit quaternions [..., 4]: [..., 3 (axis), 3 (xyz)]."""
+    """Columns of the rotation matrices of unit quaternions [..., 4]: [..., 3 (axis), 3 (xyz)]
+    (so a row vector v times it is the rotated v)."""
     w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
     out = np.empty(q.shape[:-1] + (3, 3))
     out[..., 0, 0] = 1.0 - 2.0 * (y * y + z * z)
@@ -44,18 +51,47 @@ def vertices(pos, rot, wscale, shell: np.ndarray) -> np.ndarray:
     return pos[..., :, None, :] + arm
 
 
-def _subtrees(parents: np.ndarray) -> list[np.ndarray]:
-    """Each joint's subtree (itself first, ascending: parents come before children)."""
+def _subtrees(parents: np.ndarray) -> list[np.ndarray | slice]:
+    """Each joint's subtree (itself first, ascending: parents come before children), as a
+    slice where the joints are consecutive (cheaper to index)."""
     below = [[j] for j in range(len(parents))]
     for j in range(len(parents) - 1, -1, -1):
         p = int(parents[j])
         if p >= 0:
             below[p].extend(below[j])
-    return [np.array(sorted(b), np.intp) for b in below]
+    out = []
+    for b in below:
+        b = sorted(b)
+        out.append(slice(b[0], b[-1] + 1) if b[-1] - b[0] + 1 == len(b) else np.array(b, np.intp))
+    return out
+
+
+def _errors(got: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """Largest vertex distance of each frame, [F] (got, target [F, ..., 3])."""
+    d = got - target
+    d *= d
+    return np.sqrt(d.sum(axis=-1).reshape(len(d), -1).max(axis=1, initial=0.0))
+
+
+class _Rigid:
+    """A trial's rigid motion of a subtree: x -> p1 + D (x - p0), D as matrix rows m."""
+
+    def __init__(self, p0, p1, d):
+        self.p0, self.p1, self.d = p0, p1, d
+        self.m = _axes(d)
+
+    def apply(self, x: np.ndarray, frames=slice(None)) -> np.ndarray:
+        """x [F, ..., 3] moved (frames: which rows of the motion x holds)."""
+        shape = x.shape
+        rel = (x - self.p0[frames].reshape((-1,) + (1,) * (x.ndim - 2) + (3,))).reshape(shape[0], -1, 3)
+        out = rel @ self.m[frames]
+        out += self.p1[frames][:, None]
+        return out.reshape(shape)
 
 
 class Probe:
-    """The candidate's local tracks, their world transforms, and the test of one changed track."""
+    """The candidate's local tracks, their world transforms and vertices, and the test of
+    one changed track."""
 
     def __init__(self, parents, shell, target, local: dict, eps: float):
         self.parents = np.asarray(parents, np.int64)
@@ -71,17 +107,12 @@ class Probe:
     @classmethod
     def of(cls, motion, shell, eps: float) -> "Probe":
         parents = motion.skeleton.parents
-        target = vertices(*metrics.object_transforms(parents, motion.rotations, motion.translations,
-                                                     motion.scales), shell)
+        target = metrics.vertex_positions(*metrics.object_transforms(   # as the metric sees it
+            parents, motion.rotations, motion.translations, motion.scales), shell)
         local = {ROTATION: motion.rotations.astype(np.float64, copy=True),
                  TRANSLATION: motion.translations.astype(np.float64, copy=True),
                  SCALE: None if motion.scales is None else motion.scales.astype(np.float64, copy=True)}
         return cls(parents, shell, target, local, eps)
-
-    def part(self, rows: slice) -> "Probe":
-        """The same probe over frames ``rows`` alone (frames are measured independently)."""
-        local = {k: None if a is None else a[rows].copy() for k, a in self.local.items()}
-        return Probe(self.parents, self.shell, self.target[rows], local, self.bound)
 
     # --- the whole candidate ----------------------------------------------------------------
     def set(self, kind: int, joint: int, values: np.ndarray) -> None:
@@ -89,24 +120,71 @@ class Probe:
         self.local[kind][:, joint] = values
 
     def refresh(self) -> None:
+        """World transforms and vertices of the candidate, computed afresh."""
         l = self.local
         self.pos, self.rot, self.wscale = metrics.object_transforms(
             self.parents, l[ROTATION], l[TRANSLATION], l[SCALE])
+        self.verts = vertices(self.pos, self.rot, self.wscale, self.shell)
 
     def feasible(self) -> bool:
-        return self._error(vertices(self.pos, self.rot, self.wscale, self.shell), self.target) <= self._limit
+        return _errors(self.verts, self.target).max(initial=0.0) <= self._limit
 
     # --- one track changed ------------------------------------------------------------------
     def try_track(self, kind: int, joint: int, values: np.ndarray) -> bool:
         """Whether the candidate with this track changed stays within the bound; if so the
         change is kept."""
-        sub = self._subtree[joint]
-        p = int(self.parents[joint])
-        rows = sub if p < 0 else np.concatenate([[p], sub])
-        local = {}
-        for k, a in self.local.items():
-            local[k] = None if a is None else a[:, rows]
-        local[kind] = local[kind].copy()
+        err, keep = self._trial(kind, joint, values)
+        if err.max(initial=0.0) > self._limit:
+            return False
+        keep(slice(None))
+        return True
+
+    def try_track_in_chunks(self, kind: int, joint: int, values: np.ndarray, starts: np.ndarray,
+                            wanted: np.ndarray) -> np.ndarray:
+        """The same test chunk by chunk (frames [starts[c], starts[c + 1])): the change is
+        kept in the wanted chunks whose frames stay within the bound; returns those [C]."""
+        err, keep = self._trial(kind, joint, values)
+        kept = wanted & (np.maximum.reduceat(err, starts) <= self._limit)
+        frames = np.flatnonzero(np.repeat(kept, np.diff(np.append(starts, len(err)))))
+        if frames.size:
+            keep(frames)
+        return kept
+
+    def _trial(self, kind: int, joint: int, values: np.ndarray):
+        """Per-frame error [F] of the subtree with the track changed, and a function that
+        keeps the change on some frames."""
+        if kind == SCALE:
+            return self._fk_trial(kind, joint, values)
+        return self._rigid_trial(kind, joint, values)
+
+    def _rigid_trial(self, kind: int, joint: int, values: np.ndarray):
+        sub, p = self._subtree[joint], int(self.parents[joint])
+        r = values if kind == ROTATION else self.local[ROTATION][:, joint]
+        t = values if kind == TRANSLATION else self.local[TRANSLATION][:, joint]
+        if p < 0:
+            r1, p1 = r, t
+        else:
+            if self.wscale is not None:
+                t = t * self.wscale[:, p]
+            r1 = quat.mul(self.rot[:, p], r)
+            p1 = self.pos[:, p] + quat.rotate(self.rot[:, p], t)
+        move = _Rigid(self.pos[:, joint].copy(), p1, quat.mul(r1, quat.conj(self.rot[:, joint])))
+        got = move.apply(self.verts[:, sub])
+        err = _errors(got, self.target[:, sub])
+
+        def keep(frames):
+            self.local[kind][frames, joint] = values[frames]
+            at = _at(frames, sub)
+            self.verts[at] = got[frames]
+            self.pos[at] = move.apply(self.pos[at], frames)
+            self.rot[at] = quat.mul(move.d[frames][:, None], self.rot[at])
+        return err, keep
+
+    def _fk_trial(self, kind: int, joint: int, values: np.ndarray):
+        sub, p = self._subtree[joint], int(self.parents[joint])
+        members = np.arange(len(self.parents))[sub]
+        rows = members if p < 0 else np.concatenate([[p], members])
+        local = {k: None if a is None else a[:, rows] for k, a in self.local.items()}
         at = 0 if p < 0 else 1
         local[kind][:, at] = values
         if p >= 0:                                # the parent's world transform as the root
@@ -117,14 +195,17 @@ class Probe:
         pos, rot, ws = metrics.object_transforms(self._parents_of(joint, rows), local[ROTATION],
                                                  local[TRANSLATION], local[SCALE])
         s = slice(at, None)
-        got = vertices(pos[:, s], rot[:, s], None if ws is None else ws[:, s], self.shell[sub])
-        if self._error(got, self.target[:, sub]) > self._limit:
-            return False
-        self.local[kind][:, joint] = values
-        self.pos[:, sub], self.rot[:, sub] = pos[:, s], rot[:, s]
-        if ws is not None:
-            self.wscale[:, sub] = ws[:, s]
-        return True
+        pos, rot, ws = pos[:, s], rot[:, s], None if ws is None else ws[:, s]
+        got = vertices(pos, rot, ws, self.shell[sub])
+        err = _errors(got, self.target[:, sub])
+
+        def keep(frames):
+            self.local[kind][frames, joint] = values[frames]
+            at = _at(frames, sub)
+            self.verts[at], self.pos[at], self.rot[at] = got[frames], pos[frames], rot[frames]
+            if ws is not None:
+                self.wscale[at] = ws[frames]
+        return err, keep
 
     def _parents_of(self, joint: int, rows: np.ndarray) -> np.ndarray:
         if joint not in self._sub_parents:
@@ -133,7 +214,9 @@ class Probe:
                 [where.get(int(self.parents[r]), -1) if i else -1 for i, r in enumerate(rows)], np.int64)
         return self._sub_parents[joint]
 
-    @staticmethod
-    def _error(got: np.ndarray, target: np.ndarray) -> float:
-        d = got - target
-        return float(np.sqrt(np.einsum("...k,...k->...", d, d).max(initial=0.0)))
+
+def _at(frames, sub):
+    """The index of frames x subtree joints in a [F, J, ...] array."""
+    if isinstance(frames, slice) or isinstance(sub, slice):
+        return frames, sub
+    return np.ix_(frames, sub)

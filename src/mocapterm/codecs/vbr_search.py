@@ -23,7 +23,7 @@ import numpy as np
 
 from ..core import units as _units
 from .vbr_probe import Probe
-from .vbr_stream import MAX_OFFSET, plan
+from .vbr_stream import MAX_OFFSET, chunk_bits
 from .vbr_tracks import ANIMATED, DEFAULT, ROTATION, SCALE, TRANSLATION, Quantized, Track, code_for_step
 
 _ASCENT_DELTAS = (8, 4, 2, 1, 4, 2, 1)
@@ -75,7 +75,7 @@ class Search:
             w = int(np.abs(q.constant).max()).bit_length() + 1
             return 2 + 8 + 6 + 3 * w
         bits = 2 + 8 + (30 if q.ref is not None else 0)
-        return bits + sum(plan(q.indices[a:b]).bits for a, b in self.chunks)
+        return bits + int(chunk_bits(q.indices, self.chunks).sum())
 
     # --- the search -----------------------------------------------------------------------
     def feasible(self) -> bool:
@@ -114,6 +114,7 @@ class Search:
         return [self.quantized(i, int(c)) for i, c in enumerate(codes)]
 
     def _ascend(self, codes: np.ndarray, delta: int) -> np.ndarray:
+        self.probe.refresh()
         cost = np.array([self.cost(i, int(c)) for i, c in enumerate(codes)])
         for i in np.argsort(-cost, kind="stable"):
             if cost[i] <= 2 or codes[i] + delta > 255:
@@ -131,32 +132,46 @@ class Search:
 class ChunkRefiner:
     """4. Per chunk: each animated track may take a coarser grid than the clip's (an offset of
     0-15 eighths of an octave), where that chunk's frames leave error to spare. Frames are
-    measured independently, so each chunk is searched alone."""
+    measured independently, so one trial serves every chunk: a track is put on a coarser
+    grid in each chunk where that saves bits, and kept in the chunks that stay in bounds."""
 
-    def __init__(self, search: Search, chosen: list[Quantized], rows: slice):
-        self.search, self.rows = search, rows
+    def __init__(self, search: Search, chosen: list[Quantized]):
+        self.search = search
         self.animated = [i for i, q in enumerate(chosen) if q.kind == ANIMATED]
-        self.codes = {i: chosen[i].code for i in self.animated}
-        self.probe = search.probe.part(rows)
+        self.codes = np.array([chosen[i].code for i in self.animated], np.int64)
+        self.starts = np.array([a for a, _ in search.chunks], np.int64)
+        self.lengths = np.array([b - a for a, b in search.chunks], np.int64)
 
-    def _try(self, i: int, offset: int):
-        t = self.search.tracks[i]
-        q = t.animated_rows(self.codes[i] + offset, self.rows)
-        return q, plan(q.indices).bits
+    def _try(self, k: int, offsets: np.ndarray):
+        """Grid indices, decoded samples and bits per chunk of animated track k on its
+        chunks' offsets."""
+        t = self.search.tracks[self.animated[k]]
+        n, decoded = t.on_grids(np.repeat(self.codes[k] + offsets, self.lengths))
+        return n, decoded, chunk_bits(n, self.search.chunks)
 
-    def run(self) -> tuple[list[Quantized], np.ndarray]:
-        offsets = np.zeros(len(self.animated), np.int64)
-        best = [self._try(i, 0) for i in self.animated]
+    def run(self) -> tuple[list[np.ndarray], np.ndarray]:
+        """Each animated track's grid indices [F, 3] (every chunk on its own grid) and the
+        offsets [C, tracks] of the chunks' grids."""
+        n_chunks = len(self.starts)
+        offsets = np.zeros((len(self.animated), n_chunks), np.int64)
+        best = [self._try(k, offsets[k]) for k in range(len(self.animated))]
+        probe = self.search.probe
         for delta in _ASCENT_DELTAS[:4]:
-            for k in np.argsort([-b for _, b in best], kind="stable"):
-                i = self.animated[k]
+            probe.refresh()
+            for k in np.argsort([-b[2].sum() for b in best], kind="stable"):
                 new = offsets[k] + delta
-                if new > MAX_OFFSET or self.codes[i] + new > 255:
+                allowed = (new <= MAX_OFFSET) & (self.codes[k] + new <= 255)
+                if not allowed.any():
                     continue
-                q, bits = self._try(i, int(new))
-                if bits >= best[k][1]:
+                n, decoded, bits = self._try(k, np.where(allowed, new, offsets[k]))
+                wanted = allowed & (bits < best[k][2])
+                if not wanted.any():
                     continue
-                t = self.search.tracks[i]
-                if self.probe.try_track(t.kind, t.joint, q.decoded):
-                    offsets[k], best[k] = new, (q, bits)
-        return [q for q, _ in best], offsets
+                t = self.search.tracks[self.animated[k]]
+                kept = probe.try_track_in_chunks(t.kind, t.joint, decoded, self.starts, wanted)
+                if kept.any():
+                    frames = np.repeat(kept, self.lengths)
+                    old_n, _, old_bits = best[k]
+                    offsets[k] = np.where(kept, new, offsets[k])
+                    best[k] = (np.where(frames[:, None], n, old_n), None, np.where(kept, bits, old_bits))
+        return [b[0] for b in best], offsets.T

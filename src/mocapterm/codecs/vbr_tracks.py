@@ -96,13 +96,16 @@ class Track:
         q.decoded = rebuild_animated(self.kind, n, step, q.ref)
         return q
 
-    def animated_rows(self, code: int, rows: slice) -> Quantized:
-        """The animated representation of frames ``rows`` on grid ``code`` (a chunk's own grid)."""
-        code = int(np.clip(max(code, self.min_code), 0, MAX_CODE))
-        step = float(step_of(code))
-        n = np.round(self.relative[rows] / step).astype(np.int64)
-        ref = self.ref if self.kind == ROTATION else None
-        return Quantized(ANIMATED, code, ref=ref, indices=n, decoded=rebuild_animated(self.kind, n, step, ref))
+    def on_grids(self, codes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Grid indices [F, 3] and decoded samples of the animated representation with
+        frame f on grid ``codes[f]`` (each chunk on its own grid)."""
+        codes = np.clip(np.maximum(codes, self.min_code), 0, MAX_CODE)
+        step = step_of(codes)[:, None]
+        n = np.round(self.relative / step).astype(np.int64)
+        v = n * step
+        if self.kind == ROTATION:
+            return n, quat.mul(ref_to_quat(self.ref)[None], quat.exp(v / 2.0))
+        return n, v + (1.0 if self.kind == SCALE else 0.0)
 
     def _rebuild_constant(self, c: np.ndarray, step: float, n_frames: int) -> np.ndarray:
         return np.broadcast_to(rebuild_constant(self.kind, c, step), (n_frames, 4 if self.kind == ROTATION else 3))
