@@ -262,6 +262,44 @@ def test_number_parsers_agree(tmp_path):
     assert np.array_equal(fast[0], np.array(text.split(), dtype=float))
 
 
+def _same_motion(a, b, huge_rows: int = 0):
+    assert a.channels == b.channels and a.n_frames == b.n_frames
+    assert np.array_equal(a.translations, b.translations)
+    assert np.array_equal(a.euler_hint, b.euler_hint)
+    assert np.allclose(a.rotations[huge_rows:], b.rotations[huge_rows:], rtol=0, atol=2e-15)
+    # numpy reduces angles of 10^7 degrees and more less exactly than the C pass
+    assert np.allclose(a.rotations[:huge_rows], b.rotations[:huge_rows], rtol=0, atol=1e-8)
+
+
+@pytest.mark.parametrize("name", ["94_01.bvh", "samba_dancing.bvh", "05_20-daz.bvh", "t-pose.bvh"])
+def test_accelerated_and_numpy_loads_agree(name):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", MocaptermWarning)
+        _same_motion(bvh.read_bvh(CORPUS / "bvh" / name), bvh.read_bvh(CORPUS / "bvh" / name, use_c=False))
+
+
+def test_accelerated_and_numpy_euler_agree_for_every_order_and_any_angle(tmp_path):
+    """All six orders, partial rotation channels, positions on a child, and angles far
+    outside one turn (the C pass reduces them itself; beyond 2^20 rad it calls libm)."""
+    orders = ["XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"]
+    text = "HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation\n"
+    for k, o in enumerate(orders):
+        text += f"JOINT j{k}\n{{\nOFFSET 1 2 3\nCHANNELS 3 " + " ".join(f"{a}rotation" for a in o) + "\n"
+    text += "JOINT p\n{\nOFFSET 4 5 6\nCHANNELS 3 Yposition Xrotation Zrotation\n}\n" + "}\n" * (len(orders) + 1)
+    rng = np.random.default_rng(3)
+    n_chan = 6 + 3 * len(orders) + 3
+    values = rng.uniform(-400, 400, (60, n_chan))
+    values[:5] *= 1e5                    # far outside one turn
+    values[5, 3:] = [1e9, -3e8, 2e6] + [720.0, -180.0, 90.0, 45.0] * 5 + [0.0]   # libm range, exact turns
+    rows = "\n".join(" ".join(f"{v:.9g}" for v in r) for r in values)
+    p = tmp_path / "orders.bvh"
+    p.write_text(text + f"MOTION\nFrames: {len(values)}\nFrame Time: 0.01\n{rows}\n")
+    a, b = bvh.read_bvh(p), bvh.read_bvh(p, use_c=False)
+    assert a.rotation_orders()[1:7] == orders
+    _same_motion(a, b, huge_rows=6)
+    assert np.allclose(a.translations[:, -1], np.stack([np.full(60, 4.0), values[:, -3], np.full(60, 6.0)], 1))
+
+
 def synthetic_bvh(frames: int) -> bytes:
     header = ("HIERARCHY\nROOT h\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition Zposition "
               "Zrotation Xrotation Yrotation\nJOINT c\n{\nOFFSET 0 1 0\nCHANNELS 3 Zrotation "

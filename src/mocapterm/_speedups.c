@@ -22,12 +22,15 @@
  *
  * 3. forward_kinematics: world transforms of all joints for all frames (see below).
  *
+ * 4. euler_channels: a BVH motion block into quaternions, translations and the Euler hint.
+ *
  * All have Python implementations that give the same results (tests compare them).
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <stdint.h>
 #include <string.h>
+#include <math.h>
 
 static const double POW10[23] = {
     1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11,
@@ -94,20 +97,11 @@ static const char *parse_token(const char *p, const char *end, int delim, double
     return s;
 }
 
-static PyObject *parse_floats(PyObject *self, PyObject *args) {
-    Py_buffer buf;
-    Py_ssize_t start = 0;
-    if (!PyArg_ParseTuple(args, "y*|n", &buf, &start)) return NULL;
-    const char *base = (const char *)buf.buf;
-    Py_ssize_t len = buf.len;
-    if (start < 0 || start > len) start = len;
-
-    /* Upper bound of the token count: a token and a separator take two bytes. */
-    Py_ssize_t cap = (len - start) / 2 + 1;
-    PyObject *arr = PyByteArray_FromStringAndSize(NULL, cap * (Py_ssize_t)sizeof(double));
-    if (!arr) { PyBuffer_Release(&buf); return NULL; }
-    double *out = (double *)PyByteArray_AS_STRING(arr);
-
+/* The numbers of base[start:len) into out (room for (len - start) / 2 + 1 of them: a
+ * number and a separator take two bytes); returns how many, with the rows, the columns
+ * (-1 when lines differ) and the offset of the first bad token (-1 when none). */
+static Py_ssize_t scan_floats(const char *base, Py_ssize_t start, Py_ssize_t len, double *out,
+                              Py_ssize_t *rows_out, Py_ssize_t *cols_out, Py_ssize_t *error_out) {
     Py_ssize_t n = 0, rows = 0, cols = -2, line_tokens = 0, error = -1;
     const char *p = base + start, *end = base + len;
     while (p < end) {
@@ -132,10 +126,48 @@ static PyObject *parse_floats(PyObject *self, PyObject *args) {
         rows++;
         if (cols == -2) cols = line_tokens; else if (cols != line_tokens) cols = -1;
     }
-    if (cols == -2) cols = 0;
+    *rows_out = rows;
+    *cols_out = cols == -2 ? 0 : cols;
+    *error_out = error;
+    return n;
+}
+
+static PyObject *parse_floats(PyObject *self, PyObject *args) {
+    Py_buffer buf;
+    Py_ssize_t start = 0;
+    if (!PyArg_ParseTuple(args, "y*|n", &buf, &start)) return NULL;
+    if (start < 0 || start > buf.len) start = buf.len;
+    Py_ssize_t cap = (buf.len - start) / 2 + 1;
+    PyObject *arr = PyByteArray_FromStringAndSize(NULL, cap * (Py_ssize_t)sizeof(double));
+    if (!arr) { PyBuffer_Release(&buf); return NULL; }
+    Py_ssize_t rows, cols, error;
+    Py_ssize_t n = scan_floats((const char *)buf.buf, start, buf.len,
+                               (double *)PyByteArray_AS_STRING(arr), &rows, &cols, &error);
     PyBuffer_Release(&buf);
     if (PyByteArray_Resize(arr, n * (Py_ssize_t)sizeof(double)) != 0) { Py_DECREF(arr); return NULL; }
     return Py_BuildValue("(Nnnn)", arr, rows, cols, error);
+}
+
+/* parse_floats_into(buffer, start, out) -> (count, rows, columns, error_offset): the same
+ * into a caller's float64 buffer of at least (len - start) / 2 + 1 items (numpy allocates
+ * big arrays on huge pages; page faults on fresh memory cost as much as the parse). */
+static PyObject *parse_floats_into(PyObject *self, PyObject *args) {
+    Py_buffer buf, ob;
+    Py_ssize_t start;
+    PyObject *oo;
+    if (!PyArg_ParseTuple(args, "y*nO", &buf, &start, &oo)) return NULL;
+    if (start < 0 || start > buf.len) start = buf.len;
+    if (PyObject_GetBuffer(oo, &ob, PyBUF_C_CONTIGUOUS | PyBUF_WRITABLE) < 0) { PyBuffer_Release(&buf); return NULL; }
+    if (ob.len / 8 < (buf.len - start) / 2 + 1) {
+        PyBuffer_Release(&ob); PyBuffer_Release(&buf);
+        PyErr_SetString(PyExc_ValueError, "out holds fewer than (len - start) / 2 + 1 numbers");
+        return NULL;
+    }
+    Py_ssize_t rows, cols, error;
+    Py_ssize_t n = scan_floats((const char *)buf.buf, start, buf.len, (double *)ob.buf, &rows, &cols, &error);
+    PyBuffer_Release(&ob);
+    PyBuffer_Release(&buf);
+    return Py_BuildValue("(nnnn)", n, rows, cols, error);
 }
 
 /* One row of a delimited table into out[0..columns); returns the end of the line, or NULL
@@ -292,13 +324,116 @@ r0: PyBuffer_Release(&pb);
     Py_RETURN_NONE;
 }
 
+/* euler_channels(frames, columns, joints, values, rot_cols, axes, pos_cols, offsets,
+ *                out_hint, out_rotations, out_translations): a BVH motion block [F, C]
+ * (degrees) into a Motion's arrays in one pass: hint [F, J, 3] (radians, in each joint's
+ * order), rotations [F, J, 4] (w, x, y, z) and translations [F, J, 3].
+ * rot_cols [J, 3]: the column of each joint's k-th rotation angle, -1 where the axis is not
+ * animated; axes [J, 3]: the joint's rotation order as axis numbers (X 0, Y 1, Z 2);
+ * pos_cols [J, 3]: the columns of Xposition, Yposition, Zposition, -1 to keep offsets[j].
+ * Same maths as mocapterm.core.quat.from_euler: R = R1 R2 R3 for the channels left to
+ * right. cos and sin of the half angles come from one polynomial pass (no libm calls):
+ * that pass is what costs on whole takes. */
+#define PIO2_HI 1.57079632673412561417e+00   /* pi/2 in two parts (fdlibm's split) */
+#define PIO2_LO 6.07710050650619224932e-11
+#define ROUND_MAGIC 6755399441055744.0        /* 1.5 * 2^52: adding it rounds to an integer */
+
+/* sin and cos of x for |x| < 2^20 (larger angles go through libm): reduce to
+ * |r| <= pi/4 by quadrants, then Taylor series to r^17 and r^16 (error < 1e-16). */
+static inline void sin_cos(double x, double *sn, double *cs) {
+    if (!(x > -1048576.0 && x < 1048576.0)) { *sn = sin(x); *cs = cos(x); return; }
+    double k = (x * 0.63661977236758134308 + ROUND_MAGIC) - ROUND_MAGIC;
+    double r = (x - k * PIO2_HI) - k * PIO2_LO;
+    double r2 = r * r;
+    double s = r + r * r2 * (-1.0 / 6 + r2 * (1.0 / 120 + r2 * (-1.0 / 5040 + r2 * (1.0 / 362880
+               + r2 * (-1.0 / 39916800 + r2 * (1.0 / 6227020800.0 + r2 * (-1.0 / 1307674368000.0
+               + r2 * (1.0 / 355687428096000.0))))))));
+    double c = 1.0 + r2 * (-0.5 + r2 * (1.0 / 24 + r2 * (-1.0 / 720 + r2 * (1.0 / 40320
+               + r2 * (-1.0 / 3628800 + r2 * (1.0 / 479001600.0 + r2 * (-1.0 / 87178291200.0
+               + r2 * (1.0 / 20922789888000.0))))))));
+    int q = (int)((int64_t)k & 3);
+    double a = (q & 1) ? c : s, b = (q & 1) ? s : c;   /* quadrant 1 and 3 swap sin and cos */
+    *sn = (q & 2) ? -a : a;
+    *cs = ((q + 1) & 2) ? -b : b;                      /* cos is negative in quadrants 1, 2 */
+}
+
+static PyObject *euler_channels(PyObject *self, PyObject *args) {
+    Py_ssize_t F, C, J;
+    PyObject *vo, *rco, *axo, *pco, *offo, *ho, *ro, *to;
+    if (!PyArg_ParseTuple(args, "nnnOOOOOOOO", &F, &C, &J, &vo, &rco, &axo, &pco, &offo, &ho, &ro, &to))
+        return NULL;
+    if (F < 0 || C < 0 || J < 0) {
+        PyErr_SetString(PyExc_ValueError, "frames, columns and joints must be >= 0");
+        return NULL;
+    }
+    Py_buffer rcb, axb, pcb, vb, offb, hb, rb, tb;
+    int ok = 0;
+    if (get_buf(rco, &rcb, 0, J * 3, "rot_cols") < 0) return NULL;
+    if (get_buf(axo, &axb, 0, J * 3, "axes") < 0) goto e0;
+    if (get_buf(pco, &pcb, 0, J * 3, "pos_cols") < 0) goto e1;
+    if (get_buf(vo, &vb, 0, F * C, "values") < 0) goto e2;
+    if (get_buf(offo, &offb, 0, J * 3, "offsets") < 0) goto e3;
+    if (get_buf(ho, &hb, 1, F * J * 3, "out_hint") < 0) goto e4;
+    if (get_buf(ro, &rb, 1, F * J * 4, "out_rotations") < 0) goto e5;
+    if (get_buf(to, &tb, 1, F * J * 3, "out_translations") < 0) goto e6;
+    {
+        const int64_t *rc = rcb.buf, *ax = axb.buf, *pc = pcb.buf;
+        for (Py_ssize_t i = 0; i < J * 3; i++) {
+            if (rc[i] < -1 || rc[i] >= C || pc[i] < -1 || pc[i] >= C || ax[i] < 0 || ax[i] > 2) {
+                PyErr_SetString(PyExc_ValueError, "a column or axis index is out of range");
+                goto e7;
+            }
+        }
+        const double *V = vb.buf, *off = offb.buf;
+        double *H = hb.buf, *R = rb.buf, *T = tb.buf;
+        const double DEG = 3.14159265358979323846 / 180.0;
+        for (Py_ssize_t f = 0; f < F; f++) {
+            const double *v = V + f * C;
+            double *h = H + f * J * 3, *q = R + f * J * 4, *t = T + f * J * 3;
+            for (Py_ssize_t j = 0; j < J; j++) {
+                const int64_t *cols = rc + 3 * j, *pcols = pc + 3 * j, *a = ax + 3 * j;
+                double s[3], c[3];
+                for (int k = 0; k < 3; k++) {
+                    double ang = cols[k] >= 0 ? v[cols[k]] * DEG : 0.0;
+                    h[3 * j + k] = ang;
+                    sin_cos(0.5 * ang, &s[k], &c[k]);
+                    t[3 * j + k] = pcols[k] >= 0 ? v[pcols[k]] : off[3 * j + k];
+                }
+                /* e = +1 for cyclic orders (XYZ, YZX, ZXY), -1 otherwise */
+                double e = ((a[1] - a[0] + 3) % 3 == 1) ? 1.0 : -1.0;
+                double c1c2 = c[0] * c[1], s1s2 = s[0] * s[1], s1c2 = s[0] * c[1], c1s2 = c[0] * s[1];
+                double *o = q + 4 * j;
+                o[0] = c1c2 * c[2] - e * s1s2 * s[2];
+                o[1 + a[0]] = s1c2 * c[2] + e * c1s2 * s[2];
+                o[1 + a[1]] = c1s2 * c[2] - e * s1c2 * s[2];
+                o[1 + a[2]] = c1c2 * s[2] + e * s1s2 * c[2];
+            }
+        }
+        ok = 1;
+    }
+e7: PyBuffer_Release(&tb);
+e6: PyBuffer_Release(&rb);
+e5: PyBuffer_Release(&hb);
+e4: PyBuffer_Release(&offb);
+e3: PyBuffer_Release(&vb);
+e2: PyBuffer_Release(&pcb);
+e1: PyBuffer_Release(&axb);
+e0: PyBuffer_Release(&rcb);
+    if (!ok) return NULL;
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
     {"parse_floats", parse_floats, METH_VARARGS,
      "parse_floats(buffer, start=0) -> (bytearray of float64, rows, columns, error_offset)"},
+    {"parse_floats_into", parse_floats_into, METH_VARARGS,
+     "parse_floats_into(buffer, start, out) -> (count, rows, columns, error_offset)"},
     {"parse_delimited", parse_delimited, METH_VARARGS,
      "parse_delimited(buffer, start, delimiter, columns) -> (bytearray of float64, rows, error_offset)"},
     {"forward_kinematics", forward_kinematics, METH_VARARGS,
      "forward_kinematics(frames, parents, rotations, translations, scales, out_positions, out_rotations)"},
+    {"euler_channels", euler_channels, METH_VARARGS,
+     "euler_channels(frames, columns, joints, values, rot_cols, axes, pos_cols, offsets, out_hint, out_rotations, out_translations)"},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "mocapterm._speedups",

@@ -15,7 +15,7 @@ import re
 
 try:
     from ._speedups import parse_delimited as _c_delimited
-    from ._speedups import parse_floats as _c_parse
+    from ._speedups import parse_floats_into as _c_parse
 except ImportError:  # no compiler at install time: the numpy path below
     _c_parse = _c_delimited = None
 
@@ -31,8 +31,12 @@ def parse_floats(buf: bytes, start: int = 0, *, use_c: bool | None = None):
     there), or -1.
     """
     if (use_c is None and _c_parse is not None) or use_c:
-        data, rows, cols, err = _c_parse(buf, start)
-        return np.frombuffer(data, dtype=np.float64), rows, cols, err
+        # A numpy array as the output: big ones sit on huge pages, and on the project's VM
+        # page faults on fresh memory cost as much as the parse itself.
+        start = min(max(start, 0), len(buf))
+        out = np.empty((len(buf) - start) // 2 + 1)
+        n, rows, cols, err = _c_parse(buf, start, out)
+        return out[:n], rows, cols, err
     return _numpy_parse(buf, start)
 
 

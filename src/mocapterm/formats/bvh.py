@@ -27,6 +27,11 @@ from ..errors import FormatError, MocaptermWarning
 from ..info import ClipInfo
 from ..plugins import hookimpl
 from ..textnum import parse_floats
+
+try:
+    from .._speedups import euler_channels as _c_euler
+except ImportError:  # not built: the numpy path
+    _c_euler = None
 from .base import FormatPlugin
 
 _TOKEN = re.compile(rb"[{}]|[^\s{}]+")
@@ -257,9 +262,9 @@ def _skeleton(h: _Hierarchy, meta=None) -> Skeleton:
     return sk
 
 
-def _parse_values(raw: bytes, start: int, n_channels: int, path) -> np.ndarray:
+def _parse_values(raw: bytes, start: int, n_channels: int, path, use_c: bool | None = None) -> np.ndarray:
     """The motion block as a [frames, channels] array, in one vectorized parse."""
-    values, rows, cols, err = parse_floats(raw, start)
+    values, rows, cols, err = parse_floats(raw, start, use_c=use_c)
     line_of = lambda off: raw.count(b"\n", 0, off) + 1  # noqa: E731
     if err >= 0:
         tok = raw[err:err + 40].split()[0] if raw[err:err + 40].split() else b""
@@ -297,30 +302,68 @@ def _ragged(raw: bytes, start: int, n_channels: int, path) -> FormatError:
     return FormatError(path, f"expected {n_channels} values a frame", line=first_line)
 
 
-def _to_motion(h: _Hierarchy, values: np.ndarray, fps: float, name: str, meta: dict) -> Motion:
+@dataclass
+class _Layout:
+    """Where each joint's channels sit in a frame's row of numbers."""
+    orders: list          # the joint's rotation order ("ZXY"), completed with unlisted axes
+    rot_cols: np.ndarray  # [J, 3] column of the k-th angle in that order, -1: not animated
+    pos_cols: np.ndarray  # [J, 3] column of Xposition, Yposition, Zposition, -1: the OFFSET
+
+    @classmethod
+    def of(cls, channels: list) -> "_Layout":
+        orders, rot, pos = [], [], []
+        col = 0
+        for chans in channels:
+            cols = {c: col + k for k, c in enumerate(chans)}
+            col += len(chans)
+            order = rotation_order(chans)
+            orders.append(order)
+            rot.append([cols.get(f"{a}rotation", -1) for a in order])
+            pos.append([cols.get(c, -1) for c in POSITION_CHANNELS])
+        as_array = lambda a: np.array(a, dtype=np.int64).reshape(-1, 3)  # noqa: E731
+        return cls(orders, as_array(rot), as_array(pos))
+
+
+def _to_motion(h: _Hierarchy, values: np.ndarray, fps: float, name: str, meta: dict,
+               use_c: bool | None = None) -> Motion:
     sk = _skeleton(h)
-    n_frames, n_joints = values.shape[0], sk.n_joints
-    trans = np.broadcast_to(sk.offsets, (n_frames, n_joints, 3)).copy()
-    orders, idx = [], []
-    col = 0
-    for j, chans in enumerate(h.channels):
-        cols = {c: col + k for k, c in enumerate(chans)}
-        col += len(chans)
-        for axis, c in enumerate(POSITION_CHANNELS):
-            if c in cols:
-                trans[:, j, axis] = values[:, cols[c]]
-        order = rotation_order(chans)
-        orders.append(order)
-        idx.append([cols.get(f"{a}rotation", -1) for a in order])   # -1: not animated
-    hint = _angles(values, idx)
-    rot = quat.from_euler(hint, orders[0] if len(set(orders)) == 1 else orders)
+    layout = _Layout.of(h.channels)
+    convert = _channels_c if (_c_euler is not None and use_c is not False) else _channels_numpy
+    hint, rot, trans = convert(values, layout, sk.offsets)
     return Motion(sk, fps, rot, trans, channels=list(h.channels), name=name, meta=meta,
                   euler_hint=hint)
 
 
-def _angles(values: np.ndarray, idx: list[list[int]]) -> np.ndarray:
+def _channels_c(values: np.ndarray, layout: _Layout, offsets: np.ndarray):
+    """(hint, rotations, translations) in one pass of the C accelerator."""
+    n_frames, n_joints = values.shape[0], len(layout.orders)
+    axes = np.array([["XYZ".index(a) for a in o] for o in layout.orders], dtype=np.int64).reshape(-1, 3)
+    # One allocation for the three: numpy puts big arrays on huge pages, and on the
+    # project's VM the page faults of three fresh arrays cost more than filling them.
+    n = n_frames * n_joints
+    block = np.empty(10 * n)
+    hint = block[:3 * n].reshape(n_frames, n_joints, 3)
+    rot = block[3 * n:7 * n].reshape(n_frames, n_joints, 4)
+    trans = block[7 * n:].reshape(n_frames, n_joints, 3)
+    _c_euler(n_frames, values.shape[1], n_joints, np.ascontiguousarray(values), layout.rot_cols,
+             axes, layout.pos_cols, np.ascontiguousarray(offsets, dtype=np.float64), hint, rot, trans)
+    return hint, rot, trans
+
+
+def _channels_numpy(values: np.ndarray, layout: _Layout, offsets: np.ndarray):
+    """The same with numpy (no C accelerator): gathers and one from_euler call."""
+    n_frames = values.shape[0]
+    trans = np.broadcast_to(offsets, (n_frames,) + offsets.shape).copy()
+    animated = layout.pos_cols >= 0
+    trans[:, animated] = values[:, layout.pos_cols[animated]]
+    hint = _angles(values, layout.rot_cols)
+    orders = layout.orders
+    rot = quat.from_euler(hint, orders[0] if len(set(orders)) == 1 else orders)
+    return hint, rot, trans
+
+
+def _angles(values: np.ndarray, idx: np.ndarray) -> np.ndarray:
     """Rotation channels as radians [F, len(idx), 3]; a -1 column (axis not animated) is 0."""
-    idx = np.array(idx, dtype=np.intp)
     missing = idx < 0
     angles = values[:, np.where(missing, 0, idx)]
     np.deg2rad(angles, out=angles)
@@ -329,18 +372,19 @@ def _angles(values: np.ndarray, idx: list[list[int]]) -> np.ndarray:
     return angles
 
 
-def read_bvh(path: str | os.PathLike) -> Motion:
+def read_bvh(path: str | os.PathLike, *, use_c: bool | None = None) -> Motion:
+    """The file as a Motion; use_c=False keeps to numpy (what runs without the accelerator)."""
     raw = _read_bytes(path)
     hstart, hend = _split_motion(raw, path)
     h = _parse_hierarchy(raw[:hstart], path)
     frames, dt, data_start = _parse_motion_header(raw, hend, path)
     n_channels = sum(len(c) for c in h.channels)
-    values = _parse_values(raw, data_start, n_channels, path)
+    values = _parse_values(raw, data_start, n_channels, path, use_c)
     if values.shape[0] != frames:
         warnings.warn(f"{path}: the header says {frames} frames, the data has {values.shape[0]}; "
                       f"reading {values.shape[0]}", MocaptermWarning, stacklevel=2)
     meta = {"frame_time": dt}
-    return _to_motion(h, values, fps_of(dt), os.path.splitext(os.path.basename(path))[0], meta)
+    return _to_motion(h, values, fps_of(dt), os.path.splitext(os.path.basename(path))[0], meta, use_c)
 
 
 def _read_bytes(path) -> bytes:
