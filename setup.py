@@ -5,6 +5,6 @@ from setuptools import Extension, setup
 setup(
     ext_modules=[
         Extension("mocapterm._speedups", ["src/mocapterm/_speedups.c"], optional=True,
-                  extra_compile_args=["-O2"]),
+                  extra_compile_args=["-O3"]),
     ],
 )

@@ -61,3 +61,30 @@ def test_corpus_tables_agree(path):
     a = textnum.parse_delimited(raw, start, delim, 320, use_c=True)
     b = textnum.parse_delimited(raw, start, delim, 320, use_c=False)
     assert a[1] == b[1] and np.array_equal(a[0], b[0], equal_nan=True)
+
+
+FLOAT_CASES = [
+    b"1 2 3\n4 5 6\n",
+    b"1 2 3\n4 5 6",                                 # last number at the very end
+    b"  -0.5\t+2.25e-3\r\n7.\n",
+    b"1 2\n3 4 5\n",                                 # ragged
+    b"1 2 x3\n",                                     # a bad token inside
+    b"1 2\n3 4e",                                    # a bad token at the very end
+    b"0.12345678901234567890 1\n2 0.12345678901234567890",   # long mantissas, also last
+    b"1e22 1e23 5e-324\n",
+    b"",
+    b"\n\n  \n",
+    b"12345",
+]
+
+
+@pytest.mark.parametrize("text", FLOAT_CASES)
+@pytest.mark.parametrize("start", [0, 2])
+def test_float_parsers_agree(text, start):
+    """parse_floats: the C pass (fast up to the last separator, careful after it) and
+    the numpy fallback agree on values, rows, columns and the error offset."""
+    if not textnum.ACCELERATED:
+        pytest.fail("the C accelerator is not built (a compiler is part of the set-up)")
+    a = textnum.parse_floats(text, start, use_c=True)
+    b = textnum.parse_floats(text, start, use_c=False)
+    assert a[1:] == b[1:] and np.array_equal(a[0], b[0])

@@ -41,36 +41,48 @@ static unsigned char SPACE[256];
 
 static inline int is_space(unsigned char c) { return SPACE[c]; }
 
+#if defined(__GNUC__)
+#define ALWAYS_INLINE inline __attribute__((always_inline))
+#else
+#define ALWAYS_INLINE inline
+#endif
+
 /* Parse the number at p into *out; returns the end of the token, or NULL when the token
- * (up to the next separator) is not a number. One pass: scan and convert together. */
-static const char *parse_token(const char *p, const char *end, int delim, double *out) {
+ * (up to the next separator) is not a number. One pass: scan and convert together.
+ * bounded = 0 is for callers that know a separator byte lies ahead before `end` (every
+ * scan below stops at one): it drops the bounds checks from the digit loops. */
+static ALWAYS_INLINE const char *scan_token(const char *p, const char *end, int delim, double *out,
+                                            const int bounded) {
+#define MORE(s) (!bounded || (s) < end)
     const char *s = p;
     int neg = 0;
     if (*s == '-' || *s == '+') { neg = (*s == '-'); s++; }
     uint64_t mant = 0;
-    int ndig = 0, frac = 0;
-    while (s < end && (unsigned)(*s - '0') < 10) { mant = mant * 10 + (uint64_t)(*s - '0'); ndig++; s++; }
-    if (s < end && *s == '.') {
+    const char *d = s;
+    while (MORE(s) && (unsigned)(*s - '0') < 10) { mant = mant * 10 + (uint64_t)(*s - '0'); s++; }
+    int ndig = (int)(s - d), frac = 0;
+    if (MORE(s) && *s == '.') {
         s++;
         const char *f = s;
-        while (s < end && (unsigned)(*s - '0') < 10) { mant = mant * 10 + (uint64_t)(*s - '0'); s++; }
+        while (MORE(s) && (unsigned)(*s - '0') < 10) { mant = mant * 10 + (uint64_t)(*s - '0'); s++; }
         frac = (int)(s - f);
         ndig += frac;
     }
     if (!ndig) return NULL;
     long exp10 = 0;
-    if (s < end && (*s == 'e' || *s == 'E')) {
+    if (MORE(s) && (*s == 'e' || *s == 'E')) {
         s++;
         int eneg = 0, edig = 0;
-        if (s < end && (*s == '-' || *s == '+')) { eneg = (*s == '-'); s++; }
-        while (s < end && (unsigned)(*s - '0') < 10) {
+        if (MORE(s) && (*s == '-' || *s == '+')) { eneg = (*s == '-'); s++; }
+        while (MORE(s) && (unsigned)(*s - '0') < 10) {
             if (exp10 < 100000) exp10 = exp10 * 10 + (*s - '0');
             edig++; s++;
         }
         if (!edig) return NULL;
         if (eneg) exp10 = -exp10;
     }
-    if (s < end && !is_space((unsigned char)*s) && (unsigned char)*s != delim) return NULL;
+    if (MORE(s) && !is_space((unsigned char)*s) && (unsigned char)*s != delim) return NULL;
+#undef MORE
     long e = exp10 - frac;
     /* At most 15 digits (leading zeros included) fit a double exactly, and so does 10^|e|
      * for |e| <= 22: one IEEE multiply or divide of exact operands is correctly rounded. */
@@ -97,6 +109,10 @@ static const char *parse_token(const char *p, const char *end, int delim, double
     return s;
 }
 
+static const char *parse_token(const char *p, const char *end, int delim, double *out) {
+    return scan_token(p, end, delim, out, 1);
+}
+
 /* The numbers of base[start:len) into out (room for (len - start) / 2 + 1 of them: a
  * number and a separator take two bytes); returns how many, with the rows, the columns
  * (-1 when lines differ) and the offset of the first bad token (-1 when none). */
@@ -104,24 +120,32 @@ static Py_ssize_t scan_floats(const char *base, Py_ssize_t start, Py_ssize_t len
                               Py_ssize_t *rows_out, Py_ssize_t *cols_out, Py_ssize_t *error_out) {
     Py_ssize_t n = 0, rows = 0, cols = -2, line_tokens = 0, error = -1;
     const char *p = base + start, *end = base + len;
-    while (p < end) {
-        unsigned char c = (unsigned char)*p;
-        if (c == '\n') {
-            if (line_tokens) {
-                rows++;
-                if (cols == -2) cols = line_tokens; else if (cols != line_tokens) cols = -1;
-            }
-            line_tokens = 0;
-            p++;
-            continue;
-        }
-        if (is_space(c)) { p++; continue; }
-        const char *t = parse_token(p, end, -1, &out[n]);
-        if (!t) { error = p - base; break; }
-        p = t;
-        n++;
-        line_tokens++;
+    /* Up to the last separator byte the digit loops need no bounds checks (a text file
+     * ends with a newline: that is nearly all of it); the tail after it is read with them. */
+    const char *last_sep = end - 1;
+    while (last_sep >= p && !is_space((unsigned char)*last_sep)) last_sep--;
+#define SCAN_LOOP(limit, bounded)                                                    \
+    while (p < (limit)) {                                                            \
+        unsigned char c = (unsigned char)*p;                                         \
+        if (c == '\n') {                                                             \
+            if (line_tokens) {                                                       \
+                rows++;                                                              \
+                if (cols == -2) cols = line_tokens; else if (cols != line_tokens) cols = -1; \
+            }                                                                        \
+            line_tokens = 0;                                                         \
+            p++;                                                                     \
+            continue;                                                                \
+        }                                                                            \
+        if (is_space(c)) { p++; continue; }                                          \
+        const char *t = scan_token(p, end, -1, &out[n], bounded);                    \
+        if (!t) { error = p - base; break; }                                         \
+        p = t;                                                                       \
+        n++;                                                                         \
+        line_tokens++;                                                               \
     }
+    SCAN_LOOP(last_sep, 0)
+    if (error < 0) { SCAN_LOOP(end, 1) }
+#undef SCAN_LOOP
     if (error < 0 && line_tokens) {
         rows++;
         if (cols == -2) cols = line_tokens; else if (cols != line_tokens) cols = -1;
@@ -338,23 +362,31 @@ r0: PyBuffer_Release(&pb);
 #define PIO2_LO 6.07710050650619224932e-11
 #define ROUND_MAGIC 6755399441055744.0        /* 1.5 * 2^52: adding it rounds to an integer */
 
-/* sin and cos of x for |x| < 2^20 (larger angles go through libm): reduce to
- * |r| <= pi/4 by quadrants, then Taylor series to r^17 and r^16 (error < 1e-16). */
-static inline void sin_cos(double x, double *sn, double *cs) {
-    if (!(x > -1048576.0 && x < 1048576.0)) { *sn = sin(x); *cs = cos(x); return; }
-    double k = (x * 0.63661977236758134308 + ROUND_MAGIC) - ROUND_MAGIC;
-    double r = (x - k * PIO2_HI) - k * PIO2_LO;
-    double r2 = r * r;
-    double s = r + r * r2 * (-1.0 / 6 + r2 * (1.0 / 120 + r2 * (-1.0 / 5040 + r2 * (1.0 / 362880
-               + r2 * (-1.0 / 39916800 + r2 * (1.0 / 6227020800.0 + r2 * (-1.0 / 1307674368000.0
-               + r2 * (1.0 / 355687428096000.0))))))));
-    double c = 1.0 + r2 * (-0.5 + r2 * (1.0 / 24 + r2 * (-1.0 / 720 + r2 * (1.0 / 40320
-               + r2 * (-1.0 / 3628800 + r2 * (1.0 / 479001600.0 + r2 * (-1.0 / 87178291200.0
-               + r2 * (1.0 / 20922789888000.0))))))));
-    int q = (int)((int64_t)k & 3);
-    double a = (q & 1) ? c : s, b = (q & 1) ? s : c;   /* quadrant 1 and 3 swap sin and cos */
-    *sn = (q & 2) ? -a : a;
-    *cs = ((q + 1) & 2) ? -b : b;                      /* cos is negative in quadrants 1, 2 */
+/* sin and cos of x[i] for |x[i]| < 2^20 (callers send larger angles to libm): reduce to
+ * |r| <= pi/4 by quadrants, then Taylor series to r^17 and r^16 (error < 1e-16). No
+ * branches and no libm calls, so the compiler vectorizes the loop. */
+static void sin_cos(const double *x, Py_ssize_t n, double *sn, double *cs) {
+    for (Py_ssize_t i = 0; i < n; i++) {
+        double k = (x[i] * 0.63661977236758134308 + ROUND_MAGIC) - ROUND_MAGIC;
+        double r = (x[i] - k * PIO2_HI) - k * PIO2_LO;
+        double r2 = r * r;
+        double s = r + r * r2 * (-1.0 / 6 + r2 * (1.0 / 120 + r2 * (-1.0 / 5040 + r2 * (1.0 / 362880
+                   + r2 * (-1.0 / 39916800 + r2 * (1.0 / 6227020800.0 + r2 * (-1.0 / 1307674368000.0
+                   + r2 * (1.0 / 355687428096000.0))))))));
+        double c = 1.0 + r2 * (-0.5 + r2 * (1.0 / 24 + r2 * (-1.0 / 720 + r2 * (1.0 / 40320
+                   + r2 * (-1.0 / 3628800 + r2 * (1.0 / 479001600.0 + r2 * (-1.0 / 87178291200.0
+                   + r2 * (1.0 / 20922789888000.0))))))));
+        /* The quadrant k mod 4 as m in -2..2, in doubles (integer lanes do not vectorize). */
+        double m = k - 4.0 * ((k * 0.25 + ROUND_MAGIC) - ROUND_MAGIC);
+        int odd = fabs(m) == 1.0, two = fabs(m) == 2.0;
+        double a = odd ? c : s, b = odd ? s : c;           /* quadrants 1 and 3 swap them */
+        sn[i] = (two || m == -1.0) ? -a : a;               /* sin < 0 in quadrants 2 and 3 */
+        cs[i] = (two || m == 1.0) ? -b : b;                /* cos < 0 in quadrants 1 and 2 */
+    }
+}
+
+static void sin_cos_libm(const double *x, Py_ssize_t n, double *sn, double *cs) {
+    for (Py_ssize_t i = 0; i < n; i++) { sn[i] = sin(x[i]); cs[i] = cos(x[i]); }
 }
 
 static PyObject *euler_channels(PyObject *self, PyObject *args) {
@@ -387,18 +419,27 @@ static PyObject *euler_channels(PyObject *self, PyObject *args) {
         const double *V = vb.buf, *off = offb.buf;
         double *H = hb.buf, *R = rb.buf, *T = tb.buf;
         const double DEG = 3.14159265358979323846 / 180.0;
+        /* Per frame: gather the angles (the hint), cos and sin of all halves in one
+         * vectorized pass, then the products. */
+        double *work = PyMem_Malloc((size_t)(J > 0 ? J : 1) * 9 * sizeof(double));
+        if (!work) { PyErr_NoMemory(); goto e7; }
+        double *half = work, *S = work + 3 * J, *Cs = work + 6 * J;
         for (Py_ssize_t f = 0; f < F; f++) {
             const double *v = V + f * C;
             double *h = H + f * J * 3, *q = R + f * J * 4, *t = T + f * J * 3;
+            double big = 0.0;
+            for (Py_ssize_t i = 0; i < 3 * J; i++) {
+                double ang = rc[i] >= 0 ? v[rc[i]] * DEG : 0.0;
+                h[i] = ang;
+                half[i] = 0.5 * ang;
+                big = fmax(big, fabs(ang));
+                t[i] = pc[i] >= 0 ? v[pc[i]] : off[i];
+            }
+            if (big < 2097152.0) sin_cos(half, 3 * J, S, Cs);
+            else sin_cos_libm(half, 3 * J, S, Cs);   /* also NaN: the caller rejects those */
             for (Py_ssize_t j = 0; j < J; j++) {
-                const int64_t *cols = rc + 3 * j, *pcols = pc + 3 * j, *a = ax + 3 * j;
-                double s[3], c[3];
-                for (int k = 0; k < 3; k++) {
-                    double ang = cols[k] >= 0 ? v[cols[k]] * DEG : 0.0;
-                    h[3 * j + k] = ang;
-                    sin_cos(0.5 * ang, &s[k], &c[k]);
-                    t[3 * j + k] = pcols[k] >= 0 ? v[pcols[k]] : off[3 * j + k];
-                }
+                const int64_t *a = ax + 3 * j;
+                const double *s = S + 3 * j, *c = Cs + 3 * j;
                 /* e = +1 for cyclic orders (XYZ, YZX, ZXY), -1 otherwise */
                 double e = ((a[1] - a[0] + 3) % 3 == 1) ? 1.0 : -1.0;
                 double c1c2 = c[0] * c[1], s1s2 = s[0] * s[1], s1c2 = s[0] * c[1], c1s2 = c[0] * s[1];
@@ -409,6 +450,7 @@ static PyObject *euler_channels(PyObject *self, PyObject *args) {
                 o[1 + a[2]] = c1c2 * s[2] + e * s1s2 * c[2];
             }
         }
+        PyMem_Free(work);
         ok = 1;
     }
 e7: PyBuffer_Release(&tb);
