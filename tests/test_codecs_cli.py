@@ -91,7 +91,7 @@ def test_report_table_fits_80_columns(corpus, tmp_path, monkeypatch):
     lines = r.stdout.splitlines()
     assert max(len(line.rstrip()) for line in lines) <= 80, r.stdout
     assert any(line.endswith("81_16.acl.sjson") for line in lines) and "TOTAL" in lines
-    words = " ".join(r.stdout.split())                  # long lines wrap at 80
-    assert "lossless: " in words and "bad.bvh:3: missing '}'" in words
+    packed = "".join(r.stdout.split())                  # long lines wrap anywhere at 80
+    assert "lossless:" in packed and "bad.bvh:3:missing'}'" in packed
     row = next(line for line in lines if line.startswith("lossless "))
     assert row.split()[1] == "2"                         # frames of 81_16, then the ratio
