@@ -47,11 +47,12 @@ def _most_spread(spread: np.ndarray, above: np.ndarray) -> str:
 
 
 def _frames_sample(positions: np.ndarray) -> np.ndarray | None:
-    """Up to about 1000 frames (a heuristic: they tell enough) that have a marker."""
+    """About 256 frames spread over the take (a heuristic: they tell enough) that have a
+    marker."""
     pos = np.asarray(positions, dtype=np.float64)
     if pos.ndim != 3:
         return None
-    pos = pos[::max(1, pos.shape[0] // 1000)]
+    pos = pos[::max(1, pos.shape[0] // 256)]
     pos = np.where(np.isnan(pos).any(axis=-1, keepdims=True), np.nan, pos)   # a partial sample is a gap
     pos = pos[(~np.isnan(pos[..., 0])).any(axis=1)]
     return pos if len(pos) else None
