@@ -179,6 +179,8 @@ def _variant(raw: bytes, kind: str) -> bytes:
         return _edit_rows(raw, lambda c, i: c[1:])
     if kind == "blank_line":                  # an empty line between header and rows
         return newline.join(lines[:5] + [b""] + lines[5:])
+    if kind == "padded":                      # cells padded with spaces (fixed-width writers)
+        return _edit_rows(raw, lambda c, i: [b"  " + x + b" " if x and i >= 5 else x for x in c])
     raise AssertionError(kind)
 
 
@@ -189,7 +191,8 @@ def _write(tmp_path, raw, name="v.trc"):
 
 
 @pytest.mark.parametrize("source", VARIANT_SOURCES)
-@pytest.mark.parametrize("kind", ["lf", "trailing", "no_frame_time", "no_frame", "blank_line"])
+@pytest.mark.parametrize("kind", ["lf", "trailing", "no_frame_time", "no_frame", "blank_line",
+                                  "padded"])
 def test_variants_give_the_same_points(corpus, tmp_path, source, kind):
     raw = (corpus / "trc" / source).read_bytes()
     ref = read_trc(corpus / "trc" / source)
@@ -220,6 +223,17 @@ def test_empty_cells_and_short_rows_are_gaps(corpus, tmp_path, source):
     expected[10:20, -1] = np.nan
     assert np.array_equal(data.positions, expected, equal_nan=True)
     assert data.up_axis == ref.up_axis
+
+
+def test_spaced_rows_under_a_tab_delimited_header(corpus, tmp_path):
+    raw = (corpus / "trc" / "Anto.trc").read_bytes()
+    ref = read_trc(corpus / "trc" / "Anto.trc")
+    assert not ref.gaps().any()
+    lines, newline, _ = _lines(raw)
+    rows = [b" ".join(c for c in line.split(b"\t") if c) for line in lines[5:]]
+    data = read_trc(_write(tmp_path, newline.join(lines[:5] + rows)))
+    assert data.names == ref.names
+    assert np.array_equal(data.positions, ref.positions, equal_nan=True)
 
 
 def test_space_delimited_rows(corpus, tmp_path):

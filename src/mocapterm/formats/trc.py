@@ -4,7 +4,8 @@ Layout: a PathFileType line, a line of header keys (DataRate, CameraRate, NumFra
 NumMarkers, Units, OrigDataRate, OrigDataStartFrame, OrigNumFrames) and one of their
 values, the marker names (one every three columns after Frame# and Time), the X1 Y1 Z1 ...
 row, then one row a frame. Cells are split by tabs (or commas; or runs of spaces where a
-file has neither); an empty cell is a gap (NaN), so is a cell past the end of a short row.
+line has neither: the header's lines and the rows each by their own); an empty cell is a
+gap (NaN), so is a cell past the end of a short row.
 Frame# and Time may be missing (some exports write the marker columns only).
 
 Tolerated, with a warning: header counts (NumFrames, NumMarkers) that disagree with the
@@ -50,6 +51,9 @@ class _Header:
         self.fps = self._positive("DataRate", fallback="CameraRate")
         self.names = self._marker_names(lines[3], lines[4])
         self.columns = self.lead + 3 * len(self.names)
+        # the rows' own delimiter: some writers put tab-delimited headers over spaced rows
+        first_row = _ROW.search(raw, self.data_start)
+        self.row_delimiter = self.delimiter if first_row is None else _delimiter(first_row.group())
         self.units = self._units()
 
     def split(self, line: bytes) -> list[bytes]:
@@ -141,12 +145,12 @@ def _line_of(raw: bytes, offset: int) -> int:
 def _parse_rows(raw: bytes, h: _Header, path) -> np.ndarray:
     """The data rows as [rows, columns] (NaN gaps), in one vectorized parse. Rows that
     reach past the named markers widen the table (unnamed markers), with a warning."""
-    if h.delimiter is None:
+    if h.row_delimiter is None:
         return _parse_spaced(raw, h, path)
-    values, err = parse_delimited(raw, h.data_start, h.delimiter, h.columns)
+    values, err = parse_delimited(raw, h.data_start, h.row_delimiter, h.columns)
     if err >= 0 and _is_number(raw, err):        # a filled cell past the named markers
-        _widen(h, _used_cells(raw, h.data_start, h.delimiter), path)
-        values, err = parse_delimited(raw, h.data_start, h.delimiter, h.columns)
+        _widen(h, _used_cells(raw, h.data_start, h.row_delimiter), path)
+        values, err = parse_delimited(raw, h.data_start, h.row_delimiter, h.columns)
     if err >= 0:
         raise FormatError(path, f"expected a number or an empty cell, found {_cell(raw, err)!r} "
                                 f"(a row holds {h.columns} cells)", line=_line_of(raw, err))
