@@ -203,6 +203,22 @@ def test_a_corrupt_record_keeps_the_parameters_before_it(corpus, tmp_path):
     assert np.array_equal(data.positions, ref.positions, equal_nan=True)
 
 
+def test_an_impossible_header_data_block_falls_back_to_data_start(corpus, tmp_path):
+    raw = _eb015(corpus)
+    raw[16:18] = (0).to_bytes(2, "little")                 # the header's data block
+    data = io.load(_write_c3d(tmp_path, raw))
+    assert any("data block 0 is impossible; reading from POINT:DATA_START's block 11" in w
+               for w in data.meta["warnings"])
+    ref = read_c3d(corpus / "c3d" / "sample01__Eb015pr.c3d")
+    assert np.array_equal(data.positions, ref.positions, equal_nan=True)
+
+
+def _write_c3d(tmp_path, raw):
+    path = tmp_path / "edited.c3d"
+    path.write_bytes(bytes(raw))
+    return path
+
+
 @pytest.mark.parametrize("byte, value, message", [
     (0, 0, "parameter section at block 0"),
     (0, 200, "unknown processor type 67 in the parameter header at block 200"),

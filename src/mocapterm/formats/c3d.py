@@ -59,10 +59,11 @@ class _Layout:
                                     f"found {self.fps:g}", offset=20)
         self.analog_words = _analog_words(params, self.fps)
         self.frame_words = 4 * self.points + self.analog_words
-        self.data_offset = (header.data_block - 1) * BLOCK
+        block = _data_block(params, path, size)
+        self.data_offset = (block - 1) * BLOCK
         if self.points <= 0 or self.data_offset < BLOCK:
             raise FormatError(path, f"no 3D points to read (POINT:USED {self.points}, data block "
-                                    f"{header.data_block})", offset=2)
+                                    f"{block})", offset=2)
         self.first_frame, declared = _frame_range(params)
         available = max(0, size - self.data_offset) // (self.frame_words * self.word)
         if available < declared:
@@ -89,6 +90,27 @@ class _Layout:
         gap = (residual < 0) | ~np.isfinite(xyz[..., 0] + xyz[..., 1] + xyz[..., 2])
         xyz[gap] = np.nan
         return xyz
+
+
+def _data_block(params: C3DParameters, path, size: int) -> int:
+    """The header's data block, or POINT:DATA_START where only that one is possible (a
+    block after the parameter section's start, inside the file); a disagreement warns."""
+    header = params.header
+    start = params.number("POINT:DATA_START", unsigned=True)
+    start = None if start is None else int(start)
+
+    def possible(block):
+        return block is not None and header.parameter_block < block and (block - 1) * BLOCK < size
+
+    if start is None or start == header.data_block:
+        return header.data_block
+    if possible(header.data_block) or not possible(start):
+        warnings.warn(f"{path}: POINT:DATA_START is {start}, the header says block "
+                      f"{header.data_block}; reading from the header's", MocaptermWarning, stacklevel=4)
+        return header.data_block
+    warnings.warn(f"{path}: the header's data block {header.data_block} is impossible; reading "
+                  f"from POINT:DATA_START's block {start}", MocaptermWarning, stacklevel=4)
+    return start
 
 
 def _analog_words(params: C3DParameters, fps: float) -> int:
@@ -173,11 +195,6 @@ def _check_tolerated(params: C3DParameters, layout: _Layout, path) -> None:
     if not params.params:
         warnings.warn(f"{path}: no parameter section; labels M1.., rate {layout.fps:g} from the "
                       "header, unit inferred from the height", MocaptermWarning, stacklevel=3)
-    start = params.number("POINT:DATA_START", unsigned=True)
-    if start is not None and int(start) != params.header.data_block:
-        warnings.warn(f"{path}: POINT:DATA_START is {int(start)}, the header says block "
-                      f"{params.header.data_block}; reading from the header's",
-                      MocaptermWarning, stacklevel=3)
 
 
 def _analog_meta(params: C3DParameters, fps: float) -> dict:
