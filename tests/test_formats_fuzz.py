@@ -147,3 +147,26 @@ def test_asf_mutations_through_the_amc(corpus, tmp_path):
                 fmt.read(amc, asf=asf)
             except MocaptermError as exc:
                 assert "\n" not in str(exc)
+
+
+@pytest.mark.parametrize("rel", ["c3d/sample01__Eb015pr.c3d", "c3d/sample01__Eb015vr.c3d"])
+def test_c3d_every_parameter_at_extremes(corpus, tmp_path, rel):
+    """Each parameter's first value set to NaN or a huge float, 0xFFFF or -32768 in turn
+    (the reader must bound what a parameter declares): only our errors."""
+    from mocapterm.formats.c3d_params import read_parameters
+    path = corpus / rel
+    raw = path.read_bytes()
+    with open(path, "rb") as f:
+        params = read_parameters(f, path, len(raw)).params.values()
+    floats = [b"\xff\xff\xff\x7f", b"\xff\xff\x7f\x7f"]
+    words = [b"\xff\xff", b"\x00\x80"]
+    blobs = []
+    for param in params:
+        if not param.data or param.type == -1:
+            continue
+        for value in (floats if param.type == 4 else words if param.type == 2 else [b"\xff", b"\x80"]):
+            b = bytearray(raw)
+            b[param.data_offset:param.data_offset + len(value)] = value
+            blobs.append(bytes(b))
+    assert len(blobs) > 20
+    _read_all("c3d", blobs, tmp_path, ".c3d")

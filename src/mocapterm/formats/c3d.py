@@ -45,7 +45,7 @@ class _Layout:
     def __init__(self, params: C3DParameters, path, size: int):
         header = params.header
         self.path = path
-        self.points = int(params.number("POINT:USED", header.points, unsigned=True))
+        self.points = params.count("POINT:USED", header.points)
         self.scale = float(params.number("POINT:SCALE", header.scale))
         self.is_float = self.scale < 0
         self.word = 4 if self.is_float else 2
@@ -73,6 +73,8 @@ class _Layout:
 
     def decode(self, raw: bytes, frames: int) -> np.ndarray:
         """Positions [frames, points, 3] with NaN gaps from the data block bytes."""
+        if frames == 0:                     # (a frame size no file holds cannot be reshaped)
+            return np.zeros((0, self.points, 3))
         n = frames * self.frame_words
         if self.is_float and self.is_dec:
             words = dec_to_ieee(raw[:n * 4])
@@ -96,8 +98,7 @@ def _data_block(params: C3DParameters, path, size: int) -> int:
     """The header's data block, or POINT:DATA_START where only that one is possible (a
     block after the parameter section's start, inside the file); a disagreement warns."""
     header = params.header
-    start = params.number("POINT:DATA_START", unsigned=True)
-    start = None if start is None else int(start)
+    start = params.count("POINT:DATA_START")
 
     def possible(block):
         return block is not None and header.parameter_block < block and (block - 1) * BLOCK < size
@@ -116,11 +117,11 @@ def _data_block(params: C3DParameters, path, size: int) -> int:
 def _analog_words(params: C3DParameters, fps: float) -> int:
     """Analog samples a frame: ANALOG:USED channels times the analog to point rate ratio,
     else the header's count."""
-    used = params.number("ANALOG:USED", unsigned=True)
+    used = params.count("ANALOG:USED")
     if used is None:
         return params.header.analog_words
     rate = params.number("ANALOG:RATE", params.header.analog_per_frame * fps)
-    return int(used) * int(rate / fps) if used else 0
+    return used * int(max(0.0, rate) / fps) if used else 0
 
 
 def _frame_range(params: C3DParameters) -> tuple[int, int]:
@@ -136,9 +137,9 @@ def _frame_range(params: C3DParameters) -> tuple[int, int]:
         first = _two_words(start)
     declared = max(0, last - first + 1)
     for key in ("POINT:LONG_FRAMES", "POINT:FRAMES"):
-        count = params.number(key, unsigned=True)
-        if count is not None and np.isfinite(count) and count > declared:
-            declared = int(count)
+        count = params.count(key)
+        if count is not None and count > declared:
+            declared = count
     return first, declared
 
 
@@ -198,7 +199,7 @@ def _check_tolerated(params: C3DParameters, layout: _Layout, path) -> None:
 
 
 def _analog_meta(params: C3DParameters, fps: float) -> dict:
-    used = int(params.number("ANALOG:USED", params.header.analog_words, unsigned=True))
+    used = params.count("ANALOG:USED", params.header.analog_words)
     if not used:
         return {}
     param = params.get("ANALOG:LABELS")

@@ -55,8 +55,9 @@ class Param:
     type: int
     dims: tuple[int, ...]
     data: bytes
-    offset: int
+    offset: int                # the record's start in the file
     processor: str = "INTEL"
+    data_offset: int = 0       # where its data starts in the file
 
     def numbers(self) -> np.ndarray:
         """The values as a flat float64 array (characters as their codes)."""
@@ -126,9 +127,16 @@ class C3DParameters:
         return self.params.get(key.upper())
 
     def number(self, key: str, default: float | None = None, unsigned: bool = False) -> float | None:
+        """The parameter's first value; `default` when it is missing or not finite."""
         param = self.get(key)
         value = param.number(unsigned) if param is not None else None
-        return default if value is None else value
+        return default if value is None or not np.isfinite(value) else value
+
+    def count(self, key: str, default: int | None = None) -> int | None:
+        """A count or block number (16-bit integers read unsigned); `default` when it is
+        missing, not finite or negative."""
+        value = self.number(key, unsigned=True)
+        return default if value is None or value < 0 else int(value)
 
     def text(self, key: str) -> str | None:
         param = self.get(key)
@@ -204,7 +212,7 @@ def _parse_records(section: bytes, base: int, declared: int, out: C3DParameters,
         if gid < 0:
             group_names[-gid] = record
         else:
-            record.offset = base + pos
+            record.offset, record.data_offset = base + pos, base + record.data_offset
             pending.append((gid, record))
         offset = struct.unpack_from(order + "h", section, next_field)[0]
         if offset == 0:
@@ -252,7 +260,7 @@ def _record(section: bytes, pos: int, length: int, gid: int, order: str, process
     data_end = data_start + abs(kind) * count
     if data_end > len(section):
         raise _Truncated(name)
-    param = Param(name, kind, dims, bytes(section[data_start:data_end]), 0, processor)
+    param = Param(name, kind, dims, bytes(section[data_start:data_end]), 0, processor, data_start)
     return param, data_end, next_field
 
 
