@@ -45,7 +45,7 @@ class _Layout:
     def __init__(self, params: C3DParameters, path, size: int):
         header = params.header
         self.path = path
-        self.points = int(params.number("POINT:USED", header.points, unsigned=True))
+        self.points = params.count("POINT:USED", header.points)
         self.scale = float(params.number("POINT:SCALE", header.scale))
         self.is_float = self.scale < 0
         self.word = 4 if self.is_float else 2
@@ -59,10 +59,11 @@ class _Layout:
                                     f"found {self.fps:g}", offset=20)
         self.analog_words = _analog_words(params, self.fps)
         self.frame_words = 4 * self.points + self.analog_words
-        self.data_offset = (header.data_block - 1) * BLOCK
+        block = _data_block(params, path, size)
+        self.data_offset = (block - 1) * BLOCK
         if self.points <= 0 or self.data_offset < BLOCK:
             raise FormatError(path, f"no 3D points to read (POINT:USED {self.points}, data block "
-                                    f"{header.data_block})", offset=2)
+                                    f"{block})", offset=2)
         self.first_frame, declared = _frame_range(params)
         available = max(0, size - self.data_offset) // (self.frame_words * self.word)
         if available < declared:
@@ -72,6 +73,8 @@ class _Layout:
 
     def decode(self, raw: bytes, frames: int) -> np.ndarray:
         """Positions [frames, points, 3] with NaN gaps from the data block bytes."""
+        if frames == 0:                     # (a frame size no file holds cannot be reshaped)
+            return np.zeros((0, self.points, 3))
         n = frames * self.frame_words
         if self.is_float and self.is_dec:
             words = dec_to_ieee(raw[:n * 4])
@@ -91,14 +94,34 @@ class _Layout:
         return xyz
 
 
+def _data_block(params: C3DParameters, path, size: int) -> int:
+    """The header's data block, or POINT:DATA_START where only that one is possible (a
+    block after the parameter section's start, inside the file); a disagreement warns."""
+    header = params.header
+    start = params.count("POINT:DATA_START")
+
+    def possible(block):
+        return block is not None and header.parameter_block < block and (block - 1) * BLOCK < size
+
+    if start is None or start == header.data_block:
+        return header.data_block
+    if possible(header.data_block) or not possible(start):
+        warnings.warn(f"{path}: POINT:DATA_START is {start}, the header says block "
+                      f"{header.data_block}; reading from the header's", MocaptermWarning, stacklevel=4)
+        return header.data_block
+    warnings.warn(f"{path}: the header's data block {header.data_block} is impossible; reading "
+                  f"from POINT:DATA_START's block {start}", MocaptermWarning, stacklevel=4)
+    return start
+
+
 def _analog_words(params: C3DParameters, fps: float) -> int:
     """Analog samples a frame: ANALOG:USED channels times the analog to point rate ratio,
     else the header's count."""
-    used = params.number("ANALOG:USED", unsigned=True)
+    used = params.count("ANALOG:USED")
     if used is None:
         return params.header.analog_words
     rate = params.number("ANALOG:RATE", params.header.analog_per_frame * fps)
-    return int(used) * int(rate / fps) if used else 0
+    return used * int(max(0.0, rate) / fps) if used else 0
 
 
 def _frame_range(params: C3DParameters) -> tuple[int, int]:
@@ -114,9 +137,9 @@ def _frame_range(params: C3DParameters) -> tuple[int, int]:
         first = _two_words(start)
     declared = max(0, last - first + 1)
     for key in ("POINT:LONG_FRAMES", "POINT:FRAMES"):
-        count = params.number(key, unsigned=True)
-        if count is not None and np.isfinite(count) and count > declared:
-            declared = int(count)
+        count = params.count(key)
+        if count is not None and count > declared:
+            declared = count
     return first, declared
 
 
@@ -173,15 +196,10 @@ def _check_tolerated(params: C3DParameters, layout: _Layout, path) -> None:
     if not params.params:
         warnings.warn(f"{path}: no parameter section; labels M1.., rate {layout.fps:g} from the "
                       "header, unit inferred from the height", MocaptermWarning, stacklevel=3)
-    start = params.number("POINT:DATA_START", unsigned=True)
-    if start is not None and int(start) != params.header.data_block:
-        warnings.warn(f"{path}: POINT:DATA_START is {int(start)}, the header says block "
-                      f"{params.header.data_block}; reading from the header's",
-                      MocaptermWarning, stacklevel=3)
 
 
 def _analog_meta(params: C3DParameters, fps: float) -> dict:
-    used = int(params.number("ANALOG:USED", params.header.analog_words, unsigned=True))
+    used = params.count("ANALOG:USED", params.header.analog_words)
     if not used:
         return {}
     param = params.get("ANALOG:LABELS")
