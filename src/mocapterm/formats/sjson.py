@@ -140,7 +140,7 @@ class RowsText:
 
     def values(self) -> np.ndarray:
         """The rows as a [rows, width] matrix (FormatError at a bad row)."""
-        p = _Parser(self.text, self.path)
+        p = _Parser(self.text, self.path, lazy_rows=True)     # lines counted only for an error
         m = _NUMBER_ROWS.match(self.text, self.start)
         if not m or m.end() != self.end:
             raise p.error("expected an array of number arrays", self.start)
@@ -148,6 +148,10 @@ class RowsText:
 
 
 def _count(text: bytes, start: int, end: int, byte: int) -> int:
+    """Occurrences of a byte: numpy's compare-and-count is 3x bytes.count on a large block,
+    its set-up dearer on a small one."""
+    if end - start < 1 << 16:
+        return text.count(bytes((byte,)), start, end)
     return int(np.count_nonzero(np.frombuffer(text, np.uint8, end - start, start) == byte))
 
 
@@ -316,7 +320,7 @@ class _Parser:
         return RowsText(t, start, end, opens - 1, start, self.lines, self.path)
 
     def number_rows(self, m: re.Match) -> NumberRows:
-        line = self.line(m.start())
+        line = self.mark(m.start())         # an offset in a lazy parse (RowsText.values only)
         rows = _ROW.findall(m.group(), 1)
         flat = b"\n".join(rows).replace(b",", b" ")
         values, n_rows, cols, err = parse_floats(flat)
