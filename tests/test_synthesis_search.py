@@ -151,7 +151,7 @@ def test_one_renamed_joint_is_named(salsa):
 
 
 def test_search_work_grows_by_blocks_not_by_frames(salsa, monkeypatch):
-    """Window sums run once per block of BLOCK_ROWS frames (two a block), and the exact
+    """Window sums run once per block of BLOCK_ROWS grid rows (two a block), and the exact
     pair-by-pair scoring only for a bounded number of candidates, whatever the length."""
     calls = {"sum": 0, "pairs": 0}
     real_sum, real_costs = S._window_sum, S.window_costs
@@ -169,6 +169,18 @@ def test_search_work_grows_by_blocks_not_by_frames(salsa, monkeypatch):
     for frames in (600, 2200):
         calls.update(sum=0, pairs=0)
         find_transitions(a.slice(0, frames), b.slice(0, frames), n=5, min_play_s=0.0)
-        blocks = -(-(frames - 35) // S.BLOCK_ROWS)
+        rows = len(range(0, frames - 35, S.grid_step(a.fps)))     # window starts on the grid
+        blocks = -(-rows // S.BLOCK_ROWS)
         assert calls["sum"] == 2 * blocks
         assert calls["pairs"] <= 16 * 9 * (2 * 5 + 8) + 2 * 5 + 8
+
+
+def test_the_coarse_grid_finds_the_full_rate_candidates(salsa, monkeypatch):
+    """At 120 fps the all-pairs grid takes every second window start; the refinement then
+    finds the same transitions as a search over every frame pair (costs within 0.05 cm)."""
+    a, b = salsa
+    assert S.grid_step(120.0) == 2 and S.grid_step(30.0) == 1 and S.grid_step(60.0) == 1
+    coarse = find_transitions(a, b, n=5)
+    monkeypatch.setattr(S, "COARSE_RATE_HZ", 1e9)
+    full = find_transitions(a, b, n=5)
+    assert np.allclose([c.cost for c in coarse], [c.cost for c in full], atol=0.05)

@@ -77,6 +77,14 @@ class PoseFeatures:
                             self.up[:, keep] * scale, self.up_vel[:, keep] * scale,
                             self.sqrt_w[keep] * scale, self.floor_mean, self.fps)
 
+    def every(self, step: int, start: int = 0) -> "PoseFeatures":
+        """Frames start, start + step, ... (views, no copies)."""
+        if step == 1 and start == 0:
+            return self
+        rows = slice(start, None, step)
+        return PoseFeatures(self.floor[rows], self.floor_vel[rows], self.up[rows], self.up_vel[rows],
+                            self.sqrt_w, self.floor_mean, self.fps / step)
+
     def energy(self) -> np.ndarray:
         """Weighted sum [F] of squared coordinates (positions and scaled velocities)."""
         return (np.abs(self.floor) ** 2 + np.abs(self.floor_vel) ** 2 + self.up ** 2

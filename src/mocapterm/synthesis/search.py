@@ -262,6 +262,15 @@ def to_cm(d: np.ndarray) -> np.ndarray:
 
 # --- the search ------------------------------------------------------------------------------
 
+COARSE_RATE_HZ = 60.0   # the all-pairs grid: window starts at most this often (the refinement
+                        # then works at the clip's own rate)
+
+
+def grid_step(fps: float) -> int:
+    """Frames between the all-pairs grid's window starts: 2 at 120 fps, 1 at 60 fps or less."""
+    return max(1, int(fps // COARSE_RATE_HZ))
+
+
 def _starts(n_frames: int, k: int, frame_range) -> tuple[int, int]:
     lo, hi = (0, n_frames) if frame_range is None else frame_range
     lo, hi = max(0, int(lo)), min(n_frames, int(hi))
@@ -288,27 +297,34 @@ def search_features(fa: PoseFeatures, fb: PoseFeatures, k: int, *, n: int = 5,
         a0, a1 = int(a_starts.min()), int(a_starts.max()) + 1
     if a1 <= a0 or b1 <= b0:
         return []
-    offsets = window_offsets(k, samples)
     sa, sb = fa.main_joints(), fb.main_joints()
     if a_starts is None:
-        row_ids = np.arange(a0, a1)
-        blocks = cost_blocks(sa, sb, a0, a1, b0, b1, offsets, halo=1)
+        # Every `step`-th window start of each clip (a grid of at most COARSE_RATE_HZ), the
+        # windows sampled on frames of the same grid: the GEMMs shrink by step^2, and the
+        # refinement below finds the exact minimum between grid cells.
+        step = grid_step(fa.fps)
+        offsets = window_offsets((k - 1) // step + 1, samples)
+        row_ids, col_ids = np.arange(a0, a1, step), np.arange(b0, b1, step)
+        blocks = cost_blocks(sa.every(step, a0), sb.every(step, b0), 0, len(row_ids), 0,
+                             len(col_ids), offsets, halo=1)
     else:   # sparse rows (beats): the bounding block of rows, then only those rows
-        row_ids = a_starts
+        row_ids, col_ids = a_starts, np.arange(b0, b1)
+        offsets = window_offsets(k, samples)
         blocks = matrix_blocks(cost_matrix(sa, sb, a0, a1, b0, b1, offsets)[a_starts - a0])
     limit = max(256, 64 * n)
     max_d = np.inf if max_cost_cm is None else (max_cost_cm / 100.0) ** 2
     # The block GEMMs are small: one BLAS thread does them as fast as two on an idle machine
     # and much faster on a busy one (no threads spinning for a core).
     with threadpool_limits(limits=1, user_api="blas"):
-        r, c, v = best_minima(blocks, limit, max_d, row_ids=row_ids, col_ids=np.arange(b0, b1),
+        r, c, v = best_minima(blocks, limit, max_d, row_ids=row_ids, col_ids=col_ids,
                               band=k if same_clip else 0)
         if len(r) == 0:
             return []
         # Re-score the best few dozen exactly (every frame of the window, float64).
         sep = k if separation is None else separation
-        keep = pick_separated(r, c, v, 2 * n + 8, sep)
-        ia, jb = row_ids[r[keep]], c[keep] + b0
+        ia, jb = row_ids[r], col_ids[c]
+        keep = pick_separated(ia, jb, v, 2 * n + 8, sep)
+        ia, jb = ia[keep], jb[keep]
         if a_starts is None:
             ia, jb = _refine(fa, fb, ia, jb, k, (a0, a1), (b0, b1), same_clip)
         exact, turn, shift = window_costs(fa, fb, ia, jb, np.arange(k))
