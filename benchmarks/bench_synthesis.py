@@ -5,7 +5,8 @@
 Target (issue 6): the search for two 4,000-frame clips under 1 s on the 2-core machine.
 The baseline is the same distance computed pair by pair in a Python loop (the paper's
 formula: fit the rotation and floor translation, move B's cloud, sum the squared
-distances; search.window_costs called for one pair at a time). A loop over all 16 million
+distances; search.window_costs called for one pair at a time). Ratios are of CPU times
+(both on one BLAS thread): wall times on the shared 2-core VM swing with the other jobs. A loop over all 16 million
 pairs would take hours, so it is timed on a random sample of pairs and extrapolated to
 every pair; the table says so.
 """
@@ -16,6 +17,7 @@ import os
 import time
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 from common import CORPUS, best_of, machine, ms, table
 
 import mocapterm
@@ -61,12 +63,14 @@ def best_cpu(fn, repeat: int = 5) -> float:
 
 
 def naive_seconds_per_pair(fa, fb, k: int, offsets: np.ndarray, rng) -> float:
+    """CPU seconds per pair of the pair-by-pair loop (one BLAS thread, like the search)."""
     rows, cols = fa.n_frames - k + 1, fb.n_frames - k + 1
     ii, jj = rng.integers(0, rows, SAMPLE_PAIRS), rng.integers(0, cols, SAMPLE_PAIRS)
-    t = time.perf_counter()
-    for i, j in zip(ii, jj):
-        S.window_costs(fa, fb, [i], [j], offsets)
-    return (time.perf_counter() - t) / SAMPLE_PAIRS
+    with threadpool_limits(limits=1, user_api="blas"):
+        t = time.process_time()
+        for i, j in zip(ii, jj):
+            S.window_costs(fa, fb, [i], [j], offsets)
+        return (time.process_time() - t) / SAMPLE_PAIRS
 
 
 def main():
@@ -79,20 +83,20 @@ def main():
         total = best_of(run, repeat=7)
         cpu = best_cpu(run)
         fa, fb = S.pair_features(a, b)
-        search = best_of(lambda: S.search_features(fa, fb, k, n=5), repeat=5)
+        search = best_cpu(lambda: S.search_features(fa, fb, k, n=5))
         pairs = (a.n_frames - k + 1) * (b.n_frames - k + 1)
         naive = naive_seconds_per_pair(fa, fb, k, offsets, rng) * pairs
         rows.append({"clips": label, "pairs": f"{pairs / 1e6:.1f} M", "window": f"{k} frames, {len(offsets)} sampled",
-                     "find_transitions (FK + features + search)": ms(total),
+                     "find_transitions wall": ms(total),
                      "CPU time": ms(cpu),
-                     "search only": ms(search),
-                     "naive per-pair loop (extrapolated)": f"{naive:.0f} s",
-                     "ratio": f"{naive / total:,.0f}x"})
+                     "search only, CPU": ms(search),
+                     "naive per-pair loop, CPU (extrapolated)": f"{naive:.0f} s",
+                     "ratio (CPU)": f"{naive / cpu:,.0f}x"})
     print(f"Machine: {machine()}; naive loop timed on {SAMPLE_PAIRS} random pairs and "
-          f"extrapolated to all pairs; mocapterm: best wall time of 7, best CPU time of 5; "
-          f"load average {os.getloadavg()[0]:.1f}.\n")
-    print(table(rows, ["clips", "pairs", "window", "find_transitions (FK + features + search)",
-                       "CPU time", "search only", "naive per-pair loop (extrapolated)", "ratio"]))
+          f"extrapolated to all pairs; mocapterm: best wall time of 7, best CPU time of 5 "
+          f"(find_transitions: FK + features + search); load average {os.getloadavg()[0]:.1f}.\n")
+    print(table(rows, ["clips", "pairs", "window", "find_transitions wall", "CPU time",
+                       "search only, CPU", "naive per-pair loop, CPU (extrapolated)", "ratio (CPU)"]))
 
 
 if __name__ == "__main__":
