@@ -98,6 +98,45 @@ def test_visit_passes_through_the_named_clips_in_order(built):
     assert order[1] in seen[first:]
 
 
+def test_transitions_near_a_cut_are_moved_onto_it():
+    """Two transitions out of clip 0 three frames apart: with nodes at least 9 frames long
+    the second would be dropped; rescored on the first's cut, it is kept there."""
+    t1 = G.Candidate(50, 20, 5.0, 9)
+    t2 = G.Candidate(53, 70, 6.0, 9)
+    found = [(0, 1, t1), (0, 1, t2)]
+    accepted, _ = G._cut_points(found, [200, 200], 9)
+    assert [t for *_, t in accepted] == [t1]
+    moved = []
+
+    def rescore(ca, cb, i, j):
+        moved.append((ca, cb, i, j))
+        return G.Candidate(i, j, 6.5, 9)
+    accepted, cuts = G._cut_points(found, [200, 200], 9, rescore)
+    assert moved == [(0, 1, 50, 70)] and [(t.frame_a, t.frame_b) for *_, t in accepted] == [(50, 20), (50, 70)]
+    assert cuts[0] == [0, 50, 200] and cuts[1] == [0, 29, 79, 200]
+    # A rescore that refuses (too costly) leaves the transition out.
+    accepted, _ = G._cut_points(found, [200, 200], 9, lambda *args: None)
+    assert [t for *_, t in accepted] == [t1]
+
+
+def test_a_bandai_graph_walk_visits_in_order_and_reports_every_seam():
+    """At 40 cm the four short Bandai clips join one graph (transitions that enter a clip
+    late and leave it early are snapped onto shared cuts), and a walk told to visit three
+    of them does so in order, with a seam report (jerk ratio, skating) for each transition."""
+    clips = [mocapterm.load(p) for p in BANDAI]
+    g = G.build_graph(clips, [str(p) for p in BANDAI], threshold_cm=40.0)
+    assert {n.clip for n in g.nodes} == set(range(len(BANDAI)))
+    order = ["bandai_walk_happy_001", "bandai_bow_musical_001", "bandai_walk-turn-left_masculine_001"]
+    _, report = G.walk_graph(g, 10.0, seed=2, visit=order, clips=clips)
+    seen = [c.rsplit(".", 1)[0] for c in report["clips"]]
+    at = 0
+    for name in order:
+        at = seen.index(name, at)
+    assert len(report["transitions"]) == len(seen) - 1
+    for seam in report["transitions"]:
+        assert seam["metrics"]["seam_jerk_ratio"] > 0 and "foot_skating_cm_s" in seam["metrics"]
+
+
 def test_walk_options_are_checked(built):
     g, _, _ = built
     with pytest.raises(SynthesisError, match="seconds"):

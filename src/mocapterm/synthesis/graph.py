@@ -33,12 +33,15 @@ from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from ..core.motion import Motion
 from ..errors import FormatError
 from .contacts import foot_joints
 from .features import window_frames
 from .pairing import SynthesisError, clip_label, prepare_pair
-from .search import (DEFAULT_WINDOW_S, Candidate, candidate_from, pair_features, search_features)
+from .search import (DEFAULT_WINDOW_S, Candidate, candidate_from, pair_features, search_features,
+                     to_cm, window_costs)
 from .stitching import stitch
 from .judge import Judge
 from .transition import auto_windows, resized
@@ -207,24 +210,60 @@ def _parse_graph(data, base: Path) -> MotionGraph:
 
 # --- building --------------------------------------------------------------------------------
 
-def _cut_points(found, n_frames: list[int], min_node: int):
+def _cut_points(found, n_frames: list[int], min_node: int, rescore=None):
     """Accept transitions best first while their exit and entry frames keep every node of
-    their clips at least min_node long; returns (accepted transitions, cuts per clip)."""
+    their clips at least min_node long; returns (accepted transitions, cuts per clip).
+
+    A transition whose exit or entry falls too near a cut already made is moved onto that
+    cut, if `rescore(ca, cb, frame_a, frame_b)` (the moved transition, or None if it costs
+    more than the threshold) accepts it: nearby transitions then share their nodes'
+    boundaries instead of being dropped, which on short clips is what lets the walk leave
+    a clip after entering it (Motion Graphs' nodes, snapped together)."""
     cuts = [{0, n} for n in n_frames]
     accepted = []
-    for (ca, cb, t) in sorted(found, key=lambda f: f[2].cost):
-        exit_at, entry_at = t.frame_a, t.frame_b + t.window
 
-        def ok(clip, frame):
-            if not 0 < frame < n_frames[clip]:
-                return False        # a node must play before the exit and after the entry
-            return frame in cuts[clip] or all(abs(frame - c) >= min_node for c in cuts[clip])
-        if ok(ca, exit_at) and ok(cb, entry_at) and (ca != cb or abs(exit_at - entry_at) >= min_node
-                                                      or exit_at == entry_at):
-            cuts[ca].add(exit_at)
-            cuts[cb].add(entry_at)
+    def ok(clip, frame):
+        if not 0 < frame < n_frames[clip]:
+            return False        # a node must play before the exit and after the entry
+        return frame in cuts[clip] or all(abs(frame - c) >= min_node for c in cuts[clip])
+
+    def fits(ca, cb, t):
+        exit_at, entry_at = t.frame_a, t.frame_b + t.window
+        return ok(ca, exit_at) and ok(cb, entry_at) and (ca != cb or abs(exit_at - entry_at) >= min_node
+                                                          or exit_at == entry_at)
+
+    def snapped(clip, frame):
+        near = min(cuts[clip], key=lambda c: (abs(c - frame), c))
+        return near if abs(near - frame) < min_node else frame
+
+    for (ca, cb, t) in sorted(found, key=lambda f: f[2].cost):
+        if not fits(ca, cb, t) and rescore is not None:
+            exit_at, entry_at = snapped(ca, t.frame_a), snapped(cb, t.frame_b + t.window)
+            if (exit_at, entry_at) != (t.frame_a, t.frame_b + t.window):
+                t = rescore(ca, cb, exit_at, entry_at - t.window) or t
+        if fits(ca, cb, t):
+            cuts[ca].add(t.frame_a)
+            cuts[cb].add(t.frame_b + t.window)
             accepted.append((ca, cb, t))
     return accepted, [sorted(c) for c in cuts]
+
+
+def _rescorer(clips, feats, k: int, threshold_cm: float):
+    """rescore(ca, cb, i, j) for _cut_points: the transition from clip ca's window at i into
+    clip cb's at j with its exact cost and alignment, or None if it is outside the clips,
+    too near the diagonal of a clip against itself, or costs more than the threshold."""
+    def rescore(ca, cb, i, j):
+        if i < 0 or j < 0 or i + k > clips[ca].n_frames or j + k > clips[cb].n_frames:
+            return None
+        if ca == cb and abs(i - j) < k:
+            return None
+        d, turn, shift = window_costs(feats[ca], feats[cb], [i], [j], np.arange(k))
+        cost = float(to_cm(d)[0])
+        if cost > threshold_cm:
+            return None
+        return candidate_from(feats[ca], feats[cb], clips[ca], i, j, cost, float(turn[0]),
+                              complex(shift[0]), k)
+    return rescore
 
 
 def largest_scc(n: int, edges: list[tuple[int, int]]) -> set[int]:
@@ -289,7 +328,8 @@ def build_graph(clips: list[Motion], paths: list[str], *, threshold_cm: float = 
             done += 1
             if progress:
                 progress(done, total)
-    accepted, cuts = _cut_points(found, [c.n_frames for c in clips], k)
+    accepted, cuts = _cut_points(found, [c.n_frames for c in clips], k,
+                                 _rescorer(clips, feats, k, threshold_cm))
     nodes, where = [], {}
     for clip, points in enumerate(cuts):
         for s, e in zip(points, points[1:]):
