@@ -137,6 +137,27 @@ def test_a_bandai_graph_walk_visits_in_order_and_reports_every_seam():
         assert seam["metrics"]["seam_jerk_ratio"] > 0 and "foot_skating_cm_s" in seam["metrics"]
 
 
+def test_max_jerk_keeps_only_transitions_a_window_makes_smooth():
+    from mocapterm.synthesis.judge import Judge
+    from mocapterm.synthesis.transition import trial_metrics
+    names = [p for p in BANDAI if "kick" in p.name or "bow" in p.name]
+    clips = [mocapterm.load(p) for p in names]
+    every = G.build_graph(clips, [str(p) for p in names], threshold_cm=20.0)
+    smooth = G.smooth_transitions(every.nodes, every.edges, clips, every.fps, 0.5)
+    kept = [e for e in smooth if e.transition]
+    assert 0 < len(kept) < sum(e.transition is not None for e in every.edges)
+    judge = Judge(clips, G.foot_joints(clips[0].skeleton))
+    for e in kept[:5]:     # a window inside the two nodes meets the bound
+        src, dst = every.nodes[e.src], every.nodes[e.dst]
+        ratios = []
+        for w in G.AUTO_WINDOWS_S:
+            t = G.resized(e.transition, w, every.fps, clips[src.clip].n_frames, clips[dst.clip].n_frames)
+            if G._inside(t, src.start, dst.end):
+                pair = judge.pair(src.clip, dst.clip)
+                ratios.append(trial_metrics(clips[src.clip], clips[dst.clip], t, "crossfade", pair)["seam_jerk_ratio"])
+        assert min(ratios) <= 0.5
+
+
 def test_walk_options_are_checked(built):
     g, _, _ = built
     with pytest.raises(SynthesisError, match="seconds"):

@@ -208,8 +208,11 @@ def graph():
 @click.option("--window", default="0.3s", show_default=True, help="Transition window length.")
 @click.option("--per-pair", default=100, show_default=True, type=click.IntRange(1, 10000),
               help="Most transitions kept between two clips.")
+@click.option("--max-jerk", type=click.FloatRange(0, 1e6, min_open=True),
+              help="Keep only transitions whose seam some window makes this smooth (seam jerk "
+                   "ratio, e.g. 1.0; slower to build).")
 @click.option("--json", "as_json", is_flag=True, help="Print a summary as JSON.")
-def graph_build(paths, output, threshold, window, per_pair, as_json):
+def graph_build(paths, output, threshold, window, per_pair, max_jerk, as_json):
     """Build a motion graph from clips (directories are walked)."""
     from ..io import iter_motion_files
     from .graph import build_graph
@@ -220,7 +223,7 @@ def graph_build(paths, output, threshold, window, per_pair, as_json):
     with _progress("clip pairs", not as_json) as update:
         g = build_graph(clips, [str(p) for p in files], threshold_cm=threshold,
                         window_s=parse_seconds(window, "--window", allow_zero=False),
-                        per_pair=per_pair, progress=update)
+                        per_pair=per_pair, max_jerk_ratio=max_jerk, progress=update)
     g.save(output)
     summary = {"output": str(output), "clips": len(files), "nodes": len(g.nodes),
                "edges": len(g.edges), "transitions": sum(e.transition is not None for e in g.edges),

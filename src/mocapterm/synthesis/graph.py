@@ -44,7 +44,7 @@ from .search import (DEFAULT_WINDOW_S, Candidate, candidate_from, pair_features,
                      to_cm, window_costs)
 from .stitching import stitch
 from .judge import Judge
-from .transition import auto_windows, resized
+from .transition import AUTO_WINDOWS_S, auto_windows, choose_window, resized
 
 FORMAT = "mocapterm-motion-graph"
 VERSION = 1
@@ -308,11 +308,43 @@ def largest_scc(n: int, edges: list[tuple[int, int]]) -> set[int]:
     return best
 
 
+def smooth_transitions(nodes: list[Node], edges: list[Edge], clips: list[Motion], fps: float,
+                       max_ratio: float, method: str = "crossfade") -> list[Edge]:
+    """The edges less the transitions that no window fitting their two nodes makes smooth:
+    the seam jerk ratio of the best window (transition.choose_window, feet pinned, among
+    the windows that stay inside the node left and the node entered, as a walk's rendering
+    chooses them) must be at most `max_ratio`."""
+    judge = Judge(clips, foot_joints(clips[0].skeleton))
+    kept = []
+    for e in edges:
+        t = e.transition
+        if t is None:
+            kept.append(e)
+            continue
+        src, dst = nodes[e.src], nodes[e.dst]
+        a, b = clips[src.clip], clips[dst.clip]
+        fitting = [w for w in AUTO_WINDOWS_S
+                   if _inside(resized(t, w, fps, a.n_frames, b.n_frames), src.start, dst.end)]
+        if not fitting:
+            continue
+        pair = judge.pair(src.clip, dst.clip)
+        _, tried = choose_window(a, b, t, method, pair, choices=fitting)
+        if min(r for _, r in tried) <= max_ratio:
+            kept.append(e)
+    return kept
+
+
+def _inside(t: Candidate, entry: int, leave: int) -> bool:
+    return t.frame_a >= entry and t.frame_b + t.window <= leave
+
+
 def build_graph(clips: list[Motion], paths: list[str], *, threshold_cm: float = DEFAULT_THRESHOLD_CM,
                 window_s: float = DEFAULT_WINDOW_S, per_pair: int = DEFAULT_PER_PAIR,
-                progress=None) -> MotionGraph:
+                max_jerk_ratio: float | None = None, progress=None) -> MotionGraph:
     """The motion graph of clips (all on one skeleton; converted to the first's rate and
-    unit). `progress(done, total)` is called after each pair of clips."""
+    unit). With `max_jerk_ratio`, only transitions whose seam some window makes at least
+    that smooth are kept (smooth_transitions). `progress(done, total)` is called after
+    each pair of clips."""
     if not clips:
         raise SynthesisError("no clips to build a graph from")
     clips = [clips[0]] + [prepare_pair(clips[0], c)[1] for c in clips[1:]]
@@ -339,6 +371,8 @@ def build_graph(clips: list[Motion], paths: list[str], *, threshold_cm: float = 
     ends = {(n.clip, n.end): i for i, n in enumerate(nodes)}
     for ca, cb, t in accepted:
         edges.append(Edge(ends[(ca, t.frame_a)], where[(cb, t.frame_b + t.window)], t))
+    if max_jerk_ratio is not None:
+        edges = smooth_transitions(nodes, edges, clips, fps, max_jerk_ratio)
     keep = largest_scc(len(nodes), [(e.src, e.dst) for e in edges])
     if len(keep) < 2:
         raise SynthesisError(f"no cycle of transitions under {threshold_cm:g} cm: raise --threshold "

@@ -69,6 +69,12 @@ class Judge:
             return self.fixed_reference
         return pooled([self.stats[k], self.stats[k + 1]])
 
+    def pair(self, ca: int, cb: int) -> "Judge":
+        """A judge of clips ca and cb (in that order) with the statistics already computed."""
+        sub = copy(self)
+        sub.clips, sub.stats = [self.clips[ca], self.clips[cb]], [self.stats[ca], self.stats[cb]]
+        return sub
+
     def excerpt(self, k: int, a_span: tuple[int, int], b_span: tuple[int, int]) -> "Judge":
         """A judge of frames [a_span) of clip k and [b_span) of clip k + 1, for trial seams
         made on those excerpts: the clips' own contacts, sliced, and the whole clips'
