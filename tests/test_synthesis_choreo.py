@@ -48,6 +48,18 @@ def test_a_plan_becomes_one_continuous_motion(tmp_path):
     assert np.isfinite(motion.rotations).all() and motion.n_frames == report.frames
 
 
+@pytest.mark.parametrize("method", ["crossfade", "inertialize"])
+def test_every_seam_of_a_bandai_piece_is_smooth(tmp_path, method):
+    """kick -> bow -> walk_happy -> walk-turn-left: the walk_happy -> walk-turn-left seam
+    of the cheapest transition was rough (1.07) with any window that fits; with several
+    candidates offered, a smooth one is taken."""
+    clips = ["bandai_kick_normal_001.bvh", "bandai_bow_musical_001.bvh", "bandai_walk_happy_001.bvh",
+             "bandai_walk-turn-left_masculine_001.bvh"]
+    _, report = run(plan_text(*clips, options=f'window = "auto"\nmethod = "{method}"'), tmp_path)
+    ratios = [seam.metrics["seam_jerk_ratio"] for seam in report.seams]
+    assert len(ratios) == 3 and max(ratios) <= 1.0
+
+
 def test_fixed_in_and_out_times_are_where_the_seams_are(tmp_path):
     a = f'path = "{BVH / BANDAI[0]}"\nout = "8s"'
     b = f'path = "{BVH / BANDAI[1]}"\nin = "1.5s"'

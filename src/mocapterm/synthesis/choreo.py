@@ -39,14 +39,15 @@ from .contacts import foot_joints
 from .features import window_frames
 from .options import parse_seconds, parse_window
 from .pairing import SynthesisError, clip_label, prepare_pair
-from .search import DEFAULT_WINDOW_S, candidate_from, pair_features, search_features
+from .search import DEFAULT_WINDOW_S, Candidate, candidate_from, pair_features, search_features
 from .stitching import stitch
 from .judge import Judge, SeamReport
-from .transition import auto_windows
+from .transition import AUTO_WINDOWS_S, auto_windows, choose_window, resized
 
 MAX_CLIPS = 1000
 MAX_PLAN_BYTES = 1 << 20
 DEFAULT_MIN_SEGMENT_S = 1.0
+CANDIDATES = 5          # transitions offered per seam to the auto window (cheapest smooth one wins)
 _OPTION_KEYS = {"method", "window", "tempo", "min_segment", "cleanup", "feet"}
 _CLIP_KEYS = {"path", "in", "out"}
 
@@ -254,7 +255,11 @@ def choreograph(plan: Plan, clips: list[Motion] | None = None, progress=None) ->
     cursor = _Cursor(start)
     transitions = []
     for n in range(len(clips) - 1):
-        t = _next_transition(plan, clips, n, cursor, k, min_seg, stop)
+        cands, leave = _next_transitions(plan, clips, n, cursor, k, min_seg, stop,
+                                         CANDIDATES if plan.window == "auto" else 1)
+        t = cands[0]
+        if len(cands) > 1:
+            t = _first_smooth(plan, clips, n, cands, cursor.entry + min_seg, leave, judge)
         transitions.append(t)
         cursor.out_frames += (t.frame_a - cursor.entry) + t.window
         cursor.entry = t.frame_b + t.window
@@ -271,8 +276,31 @@ def choreograph(plan: Plan, clips: list[Motion] | None = None, progress=None) ->
     return motion, ChoreoReport(plan, fps, motion.n_frames, segments, seams)
 
 
-def _next_transition(plan, clips, n, cursor, k, min_seg, stop):
-    """The transition from clip n into clip n + 1 under the plan's constraints."""
+def _first_smooth(plan, clips, n, cands, earliest: int, leave: int, judge) -> Candidate:
+    """The cheapest candidate that some auto window keeping the segments long enough makes
+    smooth (transition.choose_transition on the windows that fit), else the cheapest."""
+    a, b = clips[n], clips[n + 1]
+
+    def fitting(c):
+        return [w for w in AUTO_WINDOWS_S if _fits(resized(c, w, a.fps, a.n_frames, b.n_frames), earliest, leave)]
+    usable = [c for c in cands if fitting(c)]
+    if not usable:
+        return cands[0]
+    for c in usable:
+        _, tried = choose_window(a, b, c, plan.method, judge, n, choices=fitting(c),
+                                 cleanup=plan.cleanup, options=plan.synth_options)
+        if min(r for _, r in tried) <= 1.0:
+            return c
+    return cands[0]
+
+
+def _fits(t: Candidate, earliest: int, leave: int) -> bool:
+    return t.frame_a >= earliest and t.frame_b + t.window <= leave
+
+
+def _next_transitions(plan, clips, n, cursor, k, min_seg, stop, count: int = 1):
+    """Up to `count` transitions from clip n into clip n + 1 under the plan's constraints,
+    cheapest first, and the last frame B's window may reach (leaving min_segment after it)."""
     a, b = clips[n], clips[n + 1]
     fps = a.fps
     label = f"clips {n + 1} -> {n + 2} ({clip_label(a)} -> {clip_label(b)})"
@@ -296,11 +324,11 @@ def _next_transition(plan, clips, n, cursor, k, min_seg, stop):
         if len(a_starts) == 0:
             raise SynthesisError(f"{label}: no beat of {plan.tempo:g} BPM falls where clip {n + 1} may end")
     fa, fb = pair_features(a, b)
-    found = search_features(fa, fb, k, n=1, a_range=(a_lo, a_hi + k - 1), b_range=(max(0, b_lo), b_hi + k - 1),
-                            a_starts=a_starts, same_clip=a is b)
+    found = search_features(fa, fb, k, n=count, a_range=(a_lo, a_hi + k - 1),
+                            b_range=(max(0, b_lo), b_hi + k - 1), a_starts=a_starts, same_clip=a is b)
     if not found:
         raise SynthesisError(f"{label}: no transition found under the plan's constraints")
-    return candidate_from(fa, fb, a, *found[0], k)
+    return [candidate_from(fa, fb, a, *f, k) for f in found], b_end - min_seg
 
 
 def _segments(plan, clips, stitched, start, stop, transitions) -> list[dict]:
