@@ -4,7 +4,7 @@ The API the commands (and the TUI, from a worker thread) use:
 
     from mocapterm.synthesis import find_transitions, make_transition
     cands = find_transitions(a, b, n=5, window_s=0.3)       # best first
-    motion, report = make_transition(a, b, cands[0], method="crossfade", window_s="auto")
+    motion, report = make_transition(a, b, cands, method="crossfade", window_s="auto")
 
 - ``find_transitions(a, b, n, window_s, a_range=, b_range=, min_play_s=)`` ->
   ``list[Candidate]``: Kovar-Gleicher-Pighin window distance for all frame pairs at once
@@ -15,7 +15,9 @@ The API the commands (and the TUI, from a worker thread) use:
 - ``make_transition(a, b, candidate, method=, window_s=None|seconds|"auto", cleanup=True,
   options=)`` -> ``(Motion, SeamReport)``: A, the transition, then B, with feet pinned
   through the seam; ``report.metrics`` holds the seam jerk ratio, foot skating and pose
-  jump (metrics.py). ``compare_methods`` adds the naive cut and linear crossfade.
+  jump (metrics.py). ``candidate`` may be the list find_transitions returned: with an auto
+  window the candidate and the window are chosen together (``report.picked`` says which).
+  ``compare_methods`` adds the naive cut and linear crossfade.
 - ``Plan`` / ``choreograph(plan)`` (choreo.py): a whole piece from a TOML plan.
 - ``build_graph`` / ``walk_graph`` (graph.py): motion graphs stored as JSON.
 
