@@ -115,6 +115,23 @@ def test_the_bandai_walks_meet_smoothly_with_every_method(walks):
         assert ours["foot_skating_cm_s"] <= ours["source_foot_skating_cm_s"]
 
 
+def test_the_windows_of_a_stitch_are_chosen_together(corpus, monkeypatch):
+    """Two seams 8 frames apart in the middle clip: if the first takes its smooth 0.3 s
+    window the second only fits 0.2 s (ratio 3.0); chosen together, the first takes
+    0.2 s (1.5) and the second its smooth 0.3 s (0.8): fewer, milder rough seams."""
+    from mocapterm.synthesis import Candidate
+    from mocapterm.synthesis import transition as T
+    clip = load(corpus, "bandai_kick_normal_001")
+    ratios = {(0, 6): 1.5, (0, 9): 0.9, (1, 6): 3.0, (1, 9): 0.8}
+    monkeypatch.setattr(T, "trial_metrics", lambda a, b, c, method, judge, k, **kw:
+                        {"seam_jerk_ratio": ratios.get((k, c.window), 5.0)})
+    seams = [Candidate(50, 40, 1.0, 9), Candidate(48, 60, 1.0, 9)]       # B's seam 44, A's 52
+    out = T.auto_windows([clip, clip, clip], seams, 0, clip.n_frames, "crossfade", None)
+    assert [c.window for c in out] == [6, 9]
+    assert [c.seam_b for c in out[:1]] == [44] and [c.seam_a for c in out[1:]] == [52]
+    assert out[1].frame_a >= out[0].frame_b + out[0].window
+
+
 def test_straight_legs_give_way_along_the_leg_not_at_the_knee():
     hip = np.zeros(3)
     straight = np.array([hip, [0, -0.5, 0], [0, -1.0, 0]])          # fully extended, 1 m

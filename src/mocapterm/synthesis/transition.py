@@ -112,24 +112,72 @@ def choose_transition(a: Motion, b: Motion, candidates: list[Candidate], method:
     return best[1:]
 
 
+WINDOW_COST_PER_S = 1e-3   # in auto_windows: among smooth seams, shorter windows win
+
+
 def auto_windows(clips: list[Motion], transitions: list[Candidate], start: int, stop: int,
                  method: str, judge: Judge, *, min_segment: int = 0, options: dict | None = None,
                  choices=AUTO_WINDOWS_S, cleanup: bool = True) -> list[Candidate]:
-    """choose_window for each transition of a stitch in turn, among the windows that keep
-    every segment at least `min_segment` frames long (the next transition as it stands)."""
-    out = list(transitions)
-    for n, t in enumerate(out):
-        a, b = clips[n], clips[n + 1]
-        entry = start if n == 0 else out[n - 1].frame_b + out[n - 1].window
-        leave = stop if n + 1 == len(out) else out[n + 1].frame_a
+    """The windows of every seam of a stitch, chosen together.
 
-        def fits(c):
-            return c.frame_a - entry >= min_segment and leave - (c.frame_b + c.window) >= min_segment
-        fitting = [w for w in choices if fits(resized(t, w, a.fps, a.n_frames, b.n_frames))]
-        if fitting:
-            out[n], _ = choose_window(a, b, t, method, judge, n, choices=fitting, cleanup=cleanup,
-                                      options=options)
-    return out
+    Each seam is tried (trial_metrics) with the windows of `choices`, shortest first, up to
+    the first smooth one (a longer window is never better: no smoother by the rule, and it
+    leaves its neighbours less room), and as it stands. Then one window per seam is picked
+    by dynamic programming over the chain of seams: every segment keeps `min_segment`
+    frames between its two windows, and the sum of the seams' costs is least, a seam
+    costing 1 + its jerk ratio where that is over 1 and WINDOW_COST_PER_S a second of
+    window where it is smooth (so: as few rough seams as possible, then as smooth, then
+    as short). Choosing seam by seam instead let a long window eat the room its
+    neighbour needed, on a graph walk's short nodes.
+    """
+    if not transitions:
+        return []
+    options_of = [_window_options(clips[n], clips[n + 1], t, method, judge, n, choices, cleanup, options)
+                  for n, t in enumerate(transitions)]
+
+    def cost(ratio, c):
+        return 1.0 + ratio if ratio > 1.0 else WINDOW_COST_PER_S * c.window / clips[0].fps
+
+    # best[n][m]: least cost of seams 0..n with seam n at its option m; back[n][m]: the choice before.
+    best, back = [], []
+    for n, opts in enumerate(options_of):
+        row, links = [], []
+        for c, ratio in opts:
+            if n == 0:
+                prev = (0.0, -1) if c.frame_a - start >= min_segment else (np.inf, -1)
+            else:
+                prev = min(((best[-1][i], i) for i, (p, _) in enumerate(options_of[n - 1])
+                            if c.frame_a - (p.frame_b + p.window) >= min_segment), default=(np.inf, -1))
+            fits_end = n + 1 < len(options_of) or stop - (c.frame_b + c.window) >= min_segment
+            row.append(prev[0] + cost(ratio, c) if fits_end else np.inf)
+            links.append(prev[1])
+        best.append(row)
+        back.append(links)
+    m = int(np.argmin(best[-1]))
+    if not np.isfinite(best[-1][m]):
+        return list(transitions)        # nothing fits better than the windows as they stand
+    out = []
+    for n in range(len(options_of) - 1, -1, -1):
+        out.append(options_of[n][m][0])
+        m = back[n][m]
+    return out[::-1]
+
+
+def _window_options(a, b, t, method, judge, k, choices, cleanup, options) -> list[tuple[Candidate, float]]:
+    """(candidate, seam jerk ratio) for the transition as it stands and resized to each of
+    `choices`, shortest first, up to the first smooth one."""
+    tried = {}
+
+    def trial(c):
+        if c.window not in tried:
+            tried[c.window] = (c, trial_metrics(a, b, c, method, judge, k, cleanup=cleanup,
+                                                options=options)["seam_jerk_ratio"])
+        return tried[c.window][1]
+    trial(t)
+    for seconds in sorted(choices):
+        if trial(resized(t, seconds, a.fps, a.n_frames, b.n_frames)) <= 1.0:
+            break
+    return list(tried.values())
 
 
 def make_transition(a: Motion, b: Motion, candidate: Candidate | Sequence[Candidate],
