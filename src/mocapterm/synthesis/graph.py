@@ -33,15 +33,18 @@ from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from ..core.motion import Motion
 from ..errors import FormatError
 from .contacts import foot_joints
 from .features import window_frames
 from .pairing import SynthesisError, clip_label, prepare_pair
-from .search import (DEFAULT_WINDOW_S, Candidate, candidate_from, pair_features, search_features)
+from .search import (DEFAULT_WINDOW_S, Candidate, candidate_from, pair_features, search_features,
+                     to_cm, window_costs)
 from .stitching import stitch
 from .judge import Judge
-from .transition import auto_windows, resized
+from .transition import AUTO_WINDOWS_S, auto_windows, choose_window, resized
 
 FORMAT = "mocapterm-motion-graph"
 VERSION = 1
@@ -207,22 +210,40 @@ def _parse_graph(data, base: Path) -> MotionGraph:
 
 # --- building --------------------------------------------------------------------------------
 
-def _cut_points(found, n_frames: list[int], min_node: int):
-    """Accept transitions best first while their exit and entry frames keep every node of
-    their clips at least min_node long; returns (accepted transitions, cuts per clip)."""
+def _cut_points(found, n_frames: list[int], min_node: int, rescore=None):
+    """Accept transitions (in rounds over clip pairs, best first) while their exit and entry frames keep every node of
+    their clips at least min_node long; returns (accepted transitions, cuts per clip).
+
+    A transition whose exit or entry falls too near a cut already made is moved onto that
+    cut, if `rescore(ca, cb, frame_a, frame_b)` (the moved transition, or None if it costs
+    more than the threshold) accepts it: nearby transitions then share their nodes'
+    boundaries instead of being dropped, which on short clips is what lets the walk leave
+    a clip after entering it (Motion Graphs' nodes, snapped together)."""
     cuts = [{0, n} for n in n_frames]
     accepted = []
-    for (ca, cb, t) in _round_robin(found):
-        exit_at, entry_at = t.frame_a, t.frame_b + t.window
 
-        def ok(clip, frame):
-            if not 0 < frame < n_frames[clip]:
-                return False        # a node must play before the exit and after the entry
-            return frame in cuts[clip] or all(abs(frame - c) >= min_node for c in cuts[clip])
-        if ok(ca, exit_at) and ok(cb, entry_at) and (ca != cb or abs(exit_at - entry_at) >= min_node
-                                                      or exit_at == entry_at):
-            cuts[ca].add(exit_at)
-            cuts[cb].add(entry_at)
+    def ok(clip, frame):
+        if not 0 < frame < n_frames[clip]:
+            return False        # a node must play before the exit and after the entry
+        return frame in cuts[clip] or all(abs(frame - c) >= min_node for c in cuts[clip])
+
+    def fits(ca, cb, t):
+        exit_at, entry_at = t.frame_a, t.frame_b + t.window
+        return ok(ca, exit_at) and ok(cb, entry_at) and (ca != cb or abs(exit_at - entry_at) >= min_node
+                                                          or exit_at == entry_at)
+
+    def snapped(clip, frame):
+        near = min(cuts[clip], key=lambda c: (abs(c - frame), c))
+        return near if abs(near - frame) < min_node else frame
+
+    for (ca, cb, t) in _round_robin(found):
+        if not fits(ca, cb, t) and rescore is not None:
+            exit_at, entry_at = snapped(ca, t.frame_a), snapped(cb, t.frame_b + t.window)
+            if (exit_at, entry_at) != (t.frame_a, t.frame_b + t.window):
+                t = rescore(ca, cb, exit_at, entry_at - t.window) or t
+        if fits(ca, cb, t):
+            cuts[ca].add(t.frame_a)
+            cuts[cb].add(t.frame_b + t.window)
             accepted.append((ca, cb, t))
     return accepted, [sorted(c) for c in cuts]
 
@@ -236,6 +257,24 @@ def _round_robin(found):
         rank = per_pair[f[:2]] = per_pair.get(f[:2], -1) + 1
         ranked.append((rank, f[2].cost, f))
     return [f for *_, f in sorted(ranked, key=lambda r: r[:2])]
+
+
+def _rescorer(clips, feats, k: int, threshold_cm: float):
+    """rescore(ca, cb, i, j) for _cut_points: the transition from clip ca's window at i into
+    clip cb's at j with its exact cost and alignment, or None if it is outside the clips,
+    too near the diagonal of a clip against itself, or costs more than the threshold."""
+    def rescore(ca, cb, i, j):
+        if i < 0 or j < 0 or i + k > clips[ca].n_frames or j + k > clips[cb].n_frames:
+            return None
+        if ca == cb and abs(i - j) < k:
+            return None
+        d, turn, shift = window_costs(feats[ca], feats[cb], [i], [j], np.arange(k))
+        cost = float(to_cm(d)[0])
+        if cost > threshold_cm:
+            return None
+        return candidate_from(feats[ca], feats[cb], clips[ca], i, j, cost, float(turn[0]),
+                              complex(shift[0]), k)
+    return rescore
 
 
 def largest_scc(n: int, edges: list[tuple[int, int]]) -> set[int]:
@@ -280,11 +319,43 @@ def largest_scc(n: int, edges: list[tuple[int, int]]) -> set[int]:
     return best
 
 
+def smooth_transitions(nodes: list[Node], edges: list[Edge], clips: list[Motion], fps: float,
+                       max_ratio: float, method: str = "crossfade") -> list[Edge]:
+    """The edges less the transitions that no window fitting their two nodes makes smooth:
+    the seam jerk ratio of the best window (transition.choose_window, feet pinned, among
+    the windows that stay inside the node left and the node entered, as a walk's rendering
+    chooses them) must be at most `max_ratio`."""
+    judge = Judge(clips, foot_joints(clips[0].skeleton))
+    kept = []
+    for e in edges:
+        t = e.transition
+        if t is None:
+            kept.append(e)
+            continue
+        src, dst = nodes[e.src], nodes[e.dst]
+        a, b = clips[src.clip], clips[dst.clip]
+        fitting = [w for w in AUTO_WINDOWS_S
+                   if _inside(resized(t, w, fps, a.n_frames, b.n_frames), src.start, dst.end)]
+        if not fitting:
+            continue
+        pair = judge.pair(src.clip, dst.clip)
+        _, tried = choose_window(a, b, t, method, pair, choices=fitting)
+        if min(r for _, r in tried) <= max_ratio:
+            kept.append(e)
+    return kept
+
+
+def _inside(t: Candidate, entry: int, leave: int) -> bool:
+    return t.frame_a >= entry and t.frame_b + t.window <= leave
+
+
 def build_graph(clips: list[Motion], paths: list[str], *, threshold_cm: float = DEFAULT_THRESHOLD_CM,
                 window_s: float = DEFAULT_WINDOW_S, per_pair: int = DEFAULT_PER_PAIR,
-                progress=None) -> MotionGraph:
+                max_jerk_ratio: float | None = None, progress=None) -> MotionGraph:
     """The motion graph of clips (all on one skeleton; converted to the first's rate and
-    unit). `progress(done, total)` is called after each pair of clips."""
+    unit). With `max_jerk_ratio`, only transitions whose seam some window makes at least
+    that smooth are kept (smooth_transitions). `progress(done, total)` is called after
+    each pair of clips."""
     if not clips:
         raise SynthesisError("no clips to build a graph from")
     clips = [clips[0]] + [prepare_pair(clips[0], c)[1] for c in clips[1:]]
@@ -300,7 +371,8 @@ def build_graph(clips: list[Motion], paths: list[str], *, threshold_cm: float = 
             done += 1
             if progress:
                 progress(done, total)
-    accepted, cuts = _cut_points(found, [c.n_frames for c in clips], k)
+    accepted, cuts = _cut_points(found, [c.n_frames for c in clips], k,
+                                 _rescorer(clips, feats, k, threshold_cm))
     nodes, where = [], {}
     for clip, points in enumerate(cuts):
         for s, e in zip(points, points[1:]):
@@ -310,6 +382,8 @@ def build_graph(clips: list[Motion], paths: list[str], *, threshold_cm: float = 
     ends = {(n.clip, n.end): i for i, n in enumerate(nodes)}
     for ca, cb, t in accepted:
         edges.append(Edge(ends[(ca, t.frame_a)], where[(cb, t.frame_b + t.window)], t))
+    if max_jerk_ratio is not None:
+        edges = smooth_transitions(nodes, edges, clips, fps, max_jerk_ratio)
     keep = largest_scc(len(nodes), [(e.src, e.dst) for e in edges])
     if len(keep) < 2:
         raise SynthesisError(f"no cycle of transitions under {threshold_cm:g} cm: raise --threshold "
