@@ -40,7 +40,7 @@ def test_a_trial_measures_the_subtree_as_a_full_decode_would(corpus):
             for k, a in probe.local.items():
                 arrays[k][:] = a
             arrays[kind][:, joint] = values
-            expect = metrics.object_space_error(m, candidate, None).max() <= 0.01 * (1 - 1e-9)
+            expect = metrics.object_space_error(m, candidate, None).max() <= 0.01 * (1 - 1e-7)
             before = probe.pos.copy()
             assert probe.try_track(kind, joint, values) == expect
             outcomes.add(expect)

@@ -66,11 +66,11 @@ def _subtrees(parents: np.ndarray) -> list[np.ndarray | slice]:
     return out
 
 
-def _errors(got: np.ndarray, target: np.ndarray) -> np.ndarray:
-    """Largest vertex distance of each frame, [F] (got, target [F, ..., 3])."""
+def _joint_errors(got: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """Largest vertex distance of each frame and joint, [F, S] (got, target [F, S, 3, 3])."""
     d = got - target
     d *= d
-    return np.sqrt(d.sum(axis=-1).reshape(len(d), -1).max(axis=1, initial=0.0))
+    return np.sqrt(d.sum(axis=-1).max(axis=-1))
 
 
 class _Rigid:
@@ -81,38 +81,56 @@ class _Rigid:
         self.m = _axes(d)
 
     def apply(self, x: np.ndarray, frames=slice(None)) -> np.ndarray:
-        """x [F, ..., 3] moved (frames: which rows of the motion x holds)."""
+        """x [n, ..., 3] moved (frames: which frames of the motion x holds)."""
         shape = x.shape
         rel = (x - self.p0[frames].reshape((-1,) + (1,) * (x.ndim - 2) + (3,))).reshape(shape[0], -1, 3)
         out = rel @ self.m[frames]
         out += self.p1[frames][:, None]
         return out.reshape(shape)
 
+    def largest_move(self, reach: np.ndarray) -> np.ndarray:
+        """Bound [F] on how far a point within ``reach`` of p0 moves: |p1 - p0| + chord."""
+        chord = 2.0 * np.sqrt(np.einsum("fk,fk->f", self.d[:, 1:], self.d[:, 1:]))   # 2 sin(angle/2)
+        shift = self.p1 - self.p0
+        return np.sqrt(np.einsum("fk,fk->f", shift, shift)) + chord * reach
+
 
 class Probe:
-    """The candidate's local tracks, their world transforms and vertices, and the test of
-    one changed track."""
+    """The candidate's local tracks, their world transforms, vertices and errors, and the
+    test of one changed track."""
 
-    def __init__(self, parents, shell, target, local: dict, eps: float):
+    def __init__(self, parents, shell, target, origin, local: dict, eps: float):
         self.parents = np.asarray(parents, np.int64)
         self.shell = shell
         self.target = target                      # [F, J, 3, 3] the original's vertices
+        self.origin = origin                      # [F, J, 3] the original's joint positions
         self.local = local                        # kind -> [F, J, C] (SCALE may be None)
         self.bound = eps
-        self._limit = eps * (1 - 1e-9)            # a hair under: rounding never tips a decode over
+        # A hair under the bound: the rounding of cached transforms (kept rigid moves add up
+        # to ~1e-11 cm between refreshes on metre-scale takes) never tips a decode over.
+        self._limit = eps * (1 - 1e-7)
         self._subtree = _subtrees(self.parents)
         self._sub_parents: dict[int, np.ndarray] = {}
+        self._reach = self._reaches()
         self.refresh()
 
     @classmethod
     def of(cls, motion, shell, eps: float) -> "Probe":
         parents = motion.skeleton.parents
-        target = metrics.vertex_positions(*metrics.object_transforms(   # as the metric sees it
-            parents, motion.rotations, motion.translations, motion.scales), shell)
+        world = metrics.object_transforms(parents, motion.rotations, motion.translations, motion.scales)
+        target = metrics.vertex_positions(*world, shell)          # as the metric sees it
         local = {ROTATION: motion.rotations.astype(np.float64, copy=True),
                  TRANSLATION: motion.translations.astype(np.float64, copy=True),
                  SCALE: None if motion.scales is None else motion.scales.astype(np.float64, copy=True)}
-        return cls(parents, shell, target, local, eps)
+        return cls(parents, shell, target, world[0], local, eps)
+
+    def _reaches(self) -> np.ndarray:
+        """[F, J]: the farthest original vertex of each joint's subtree from the joint."""
+        out = np.empty(self.origin.shape[:2])
+        for j, sub in enumerate(self._subtree):
+            d = self.target[:, sub] - self.origin[:, j, None, None]
+            out[:, j] = np.sqrt(np.einsum("...k,...k->...", d, d).reshape(len(d), -1).max(axis=1))
+        return out
 
     # --- the whole candidate ----------------------------------------------------------------
     def set(self, kind: int, joint: int, values: np.ndarray) -> None:
@@ -120,20 +138,21 @@ class Probe:
         self.local[kind][:, joint] = values
 
     def refresh(self) -> None:
-        """World transforms and vertices of the candidate, computed afresh."""
+        """World transforms, vertices and errors of the candidate, computed afresh."""
         l = self.local
         self.pos, self.rot, self.wscale = metrics.object_transforms(
             self.parents, l[ROTATION], l[TRANSLATION], l[SCALE])
         self.verts = vertices(self.pos, self.rot, self.wscale, self.shell)
+        self.errors = _joint_errors(self.verts, self.target)          # [F, J]
 
     def feasible(self) -> bool:
-        return _errors(self.verts, self.target).max(initial=0.0) <= self._limit
+        return self.errors.max(initial=0.0) <= self._limit
 
     # --- one track changed ------------------------------------------------------------------
     def try_track(self, kind: int, joint: int, values: np.ndarray) -> bool:
         """Whether the candidate with this track changed stays within the bound; if so the
         change is kept."""
-        err, keep = self._trial(kind, joint, values)
+        err, keep = self._trial(kind, joint, values, slice(None))
         if err.max(initial=0.0) > self._limit:
             return False
         keep(slice(None))
@@ -143,21 +162,23 @@ class Probe:
                             wanted: np.ndarray) -> np.ndarray:
         """The same test chunk by chunk (frames [starts[c], starts[c + 1])): the change is
         kept in the wanted chunks whose frames stay within the bound; returns those [C]."""
-        err, keep = self._trial(kind, joint, values)
+        lengths = np.diff(np.append(starts, len(values)))
+        err, keep = self._trial(kind, joint, values, np.flatnonzero(np.repeat(wanted, lengths)))
         kept = wanted & (np.maximum.reduceat(err, starts) <= self._limit)
-        frames = np.flatnonzero(np.repeat(kept, np.diff(np.append(starts, len(err)))))
+        frames = np.flatnonzero(np.repeat(kept, lengths))
         if frames.size:
             keep(frames)
         return kept
 
-    def _trial(self, kind: int, joint: int, values: np.ndarray):
-        """Per-frame error [F] of the subtree with the track changed, and a function that
-        keeps the change on some frames."""
+    def _trial(self, kind: int, joint: int, values: np.ndarray, frames):
+        """Error [F] of the subtree with the track changed on ``frames`` (0 elsewhere, and
+        where it is proven within the bound), and a function that keeps the change on
+        some frames."""
         if kind == SCALE:
             return self._fk_trial(kind, joint, values)
-        return self._rigid_trial(kind, joint, values)
+        return self._rigid_trial(kind, joint, values, frames)
 
-    def _rigid_trial(self, kind: int, joint: int, values: np.ndarray):
+    def _rigid_trial(self, kind: int, joint: int, values: np.ndarray, frames):
         sub, p = self._subtree[joint], int(self.parents[joint])
         r = values if kind == ROTATION else self.local[ROTATION][:, joint]
         t = values if kind == TRANSLATION else self.local[TRANSLATION][:, joint]
@@ -168,14 +189,25 @@ class Probe:
                 t = t * self.wscale[:, p]
             r1 = quat.mul(self.rot[:, p], r)
             p1 = self.pos[:, p] + quat.rotate(self.rot[:, p], t)
-        move = _Rigid(self.pos[:, joint].copy(), p1, quat.mul(r1, quat.conj(self.rot[:, joint])))
-        got = move.apply(self.verts[:, sub])
-        err = _errors(got, self.target[:, sub])
+        p0 = self.pos[:, joint].copy()
+        move = _Rigid(p0, p1, quat.mul(r1, quat.conj(self.rot[:, joint])))
+        # |new - target| <= |now - target| + how far the vertex moves; a vertex lies within
+        # the original's reach plus its error plus the joint's own displacement of p0.
+        now = self.errors[:, sub].max(axis=1)
+        off = self.origin[:, joint] - p0
+        reach = self._reach[:, joint] + now + np.sqrt(np.einsum("fk,fk->f", off, off))
+        unsure = now + move.largest_move(reach) > self._limit * (1 - 1e-9)     # rounding, again
+        check = np.flatnonzero(unsure) if isinstance(frames, slice) else frames[unsure[frames]]
+        err = np.zeros(len(values))
+        if check.size:
+            at = _at(check, sub)
+            err[check] = _joint_errors(move.apply(self.verts[at], check), self.target[at]).max(axis=1)
 
         def keep(frames):
             self.local[kind][frames, joint] = values[frames]
             at = _at(frames, sub)
-            self.verts[at] = got[frames]
+            self.verts[at] = move.apply(self.verts[at], frames)
+            self.errors[at] = _joint_errors(self.verts[at], self.target[at])
             self.pos[at] = move.apply(self.pos[at], frames)
             self.rot[at] = quat.mul(move.d[frames][:, None], self.rot[at])
         return err, keep
@@ -197,15 +229,16 @@ class Probe:
         s = slice(at, None)
         pos, rot, ws = pos[:, s], rot[:, s], None if ws is None else ws[:, s]
         got = vertices(pos, rot, ws, self.shell[sub])
-        err = _errors(got, self.target[:, sub])
+        errors = _joint_errors(got, self.target[:, sub])
 
         def keep(frames):
             self.local[kind][frames, joint] = values[frames]
             at = _at(frames, sub)
             self.verts[at], self.pos[at], self.rot[at] = got[frames], pos[frames], rot[frames]
+            self.errors[at] = errors[frames]
             if ws is not None:
                 self.wscale[at] = ws[frames]
-        return err, keep
+        return errors.max(axis=1, initial=0.0), keep
 
     def _parents_of(self, joint: int, rows: np.ndarray) -> np.ndarray:
         if joint not in self._sub_parents:

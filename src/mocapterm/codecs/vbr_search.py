@@ -114,7 +114,7 @@ class Search:
         return [self.quantized(i, int(c)) for i, c in enumerate(codes)]
 
     def _ascend(self, codes: np.ndarray, delta: int) -> np.ndarray:
-        self.probe.refresh()
+        self.probe.refresh()                      # rounding of kept moves: one pass at most
         cost = np.array([self.cost(i, int(c)) for i, c in enumerate(codes)])
         for i in np.argsort(-cost, kind="stable"):
             if cost[i] <= 2 or codes[i] + delta > 255:
@@ -122,11 +122,15 @@ class Search:
             b_new = self.cost(i, int(codes[i]) + delta)
             if b_new >= cost[i]:
                 continue
-            t = self.tracks[i]
-            if self.probe.try_track(t.kind, t.joint, self.quantized(i, int(codes[i]) + delta).decoded):
+            if self._try(i, int(codes[i]) + delta):
                 codes[i] += delta
                 cost[i] = b_new
         return codes
+
+    def _try(self, i: int, code: int) -> bool:
+        """Put track i on grid `code` if the bound holds."""
+        t = self.tracks[i]
+        return self.probe.try_track(t.kind, t.joint, self.quantized(i, code).decoded)
 
 
 class ChunkRefiner:

@@ -60,34 +60,30 @@ def plan(n: np.ndarray) -> Plan:
 
 
 def chunk_bits(n: np.ndarray, chunks: list[tuple[int, int]]) -> np.ndarray:
-    """``plan(n[a:b]).bits`` of every chunk [C], computed for all chunks of one length at
-    once (the search's cost of a track on a grid)."""
-    out = np.zeros(len(chunks), np.int64)
-    lengths = np.array([b - a for a, b in chunks], np.int64)
+    """``plan(n[a:b]).bits`` of every chunk [C], computed for all chunks at once (the
+    search's cost of a track on a grid): chunks side by side, a short last one padded
+    (the padding zeroed before counting)."""
     starts = np.array([a for a, _ in chunks], np.int64)
-    for length in np.unique(lengths):
-        sel = np.flatnonzero(lengths == length)
-        rows = starts[sel, None] + np.arange(length)
-        out[sel] = _batch_bits(n[rows])                                 # [C, L, 3] chunks
-    return out
-
-
-def _batch_bits(n: np.ndarray) -> np.ndarray:
-    """Bits of the cheapest order of each chunk of indices n [C, L, 3]: ``plan``'s count."""
-    length = n.shape[1]
-    best = None
-    for order in ORDERS:
-        if order and order >= length:
-            break
-        e = n
-        for _ in range(order):
-            e = np.concatenate([e[:, :1], np.diff(e, axis=1)], axis=1)
-        heads, rest = zigzag(e[:, :order]), zigzag(e[:, order:])
-        widths = _bit_lengths(heads.max(axis=1, initial=0))              # [C, 3]
-        bits = _ORDER_BITS + 3 * (_K_BITS + _WIDTH_BITS) + order * widths.sum(axis=1)
-        bits = bits + _rice_bits(rest).sum(axis=1)
-        best = bits if best is None else np.minimum(best, bits)
-    return best
+    lengths = np.array([b - a for a, b in chunks], np.int64)
+    width = int(lengths.max())
+    rows = starts[:, None] + np.minimum(np.arange(width), lengths[:, None] - 1)
+    e0 = n[rows]                                                       # [C, L, 3]
+    e1 = np.concatenate([e0[:, :1], np.diff(e0, axis=1)], axis=1)
+    e2 = np.concatenate([e1[:, :1], np.diff(e1, axis=1)], axis=1)
+    z = zigzag(np.stack([e0, e1, e2]))                                 # [order, C, L, 3]
+    heads = np.zeros(z.shape[:2] + (3,), np.int64)                     # head bits per component
+    heads[1] = _bit_lengths(z[1, :, 0])
+    heads[2] = 2 * _bit_lengths(np.maximum(z[2, :, 0], z[2, :, min(1, width - 1)]))
+    z[1, :, :1] = 0                                                    # heads are not Rice-coded
+    z[2, :, :2] = 0
+    if lengths.min() < width:
+        z[:, np.arange(width)[None] >= lengths[:, None]] = 0
+    orders = np.arange(3)[:, None]
+    counts = lengths[None] - orders                                    # [order, C]
+    bits = (_ORDER_BITS + 3 * (_K_BITS + _WIDTH_BITS) + heads.sum(axis=2)
+            + _rice_bits(z, np.maximum(counts, 1)).sum(axis=2))
+    bits = np.where((orders > 0) & (counts <= 0), np.iinfo(np.int64).max, bits)
+    return bits.min(axis=0)
 
 
 def _bit_lengths(z: np.ndarray) -> np.ndarray:
@@ -95,33 +91,32 @@ def _bit_lengths(z: np.ndarray) -> np.ndarray:
     return np.frexp(z.astype(np.float64))[1].astype(np.int64)
 
 
-def _rice_bits(z: np.ndarray) -> np.ndarray:
-    """Fewest Rice bits of each chunk's component, z [C, L, 3] -> [C, 3] (k in 0..MAX_K).
+def _rice_bits(z: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """Fewest Rice bits of each series z [..., L, 3] of ``counts`` [...] values (zeros past
+    them) -> [..., 3], k in 0..MAX_K.
 
     The cost n (k + 1) + sum(z >> k) is convex in k, so it is evaluated on a window of
     five k around log2 of the mean; a minimum on the window's edge (not the range's) is
     not proven and falls back to every k."""
-    count = z.shape[1]
-    if count == 0:
-        return np.zeros((z.shape[0], 3), np.int64)
-    mean = z.sum(axis=1, dtype=np.float64) / count
+    counts = counts[..., None]
+    mean = z.sum(axis=-2, dtype=np.float64) / counts
     lo = np.clip(np.floor(np.log2(mean + 1.0)).astype(np.int64) - 2, 0, MAX_K - 4)
-    ks = lo[None] + np.arange(5)[:, None, None]                       # [5, C, 3]
-    cost = _rice_costs(z, ks)
+    ks = lo[None] + np.arange(5).reshape((5,) + (1,) * lo.ndim)       # [5, ..., 3]
+    cost = _rice_costs(z, ks, counts)
     at = cost.argmin(axis=0)
     k = np.take_along_axis(ks, at[None], 0)[0]
     unproven = ((at == 0) & (k > 0)) | ((at == 4) & (k < MAX_K))
     best = cost.min(axis=0)
     if unproven.any():
-        every = np.broadcast_to(np.arange(MAX_K + 1)[:, None, None], (MAX_K + 1,) + lo.shape)
-        best = np.where(unproven, _rice_costs(z, every).min(axis=0), best)
+        every = np.broadcast_to(np.arange(MAX_K + 1).reshape((-1,) + (1,) * lo.ndim), (MAX_K + 1,) + lo.shape)
+        best = np.where(unproven, _rice_costs(z, every, counts).min(axis=0), best)
     return best
 
 
-def _rice_costs(z: np.ndarray, ks: np.ndarray) -> np.ndarray:
-    """Rice bits of z [C, L, 3] for parameters ks [K, C, 3] -> [K, C, 3]."""
-    shifted = (z[None] >> ks[:, :, None, :].astype(np.uint64)).sum(axis=2).astype(np.int64)
-    return z.shape[1] * (ks + 1) + shifted
+def _rice_costs(z: np.ndarray, ks: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """Rice bits of z [..., L, 3] for parameters ks [K, ..., 3] -> [K, ..., 3]."""
+    shifted = (z[None] >> ks[..., None, :].astype(np.uint64)).sum(axis=-2).astype(np.int64)
+    return counts * (ks + 1) + shifted
 
 
 def write_chunk(plans: list[Plan], offsets) -> bytes:
