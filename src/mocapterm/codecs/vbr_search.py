@@ -6,10 +6,11 @@ under the bound, measured on the decoded motion itself (not estimated).
    rotation error of a radians at j moves vertices by at most a R_j, so rotations start at
    a step proportional to max_error / R_j; translations at max_error (they move a subtree
    rigidly); scales like rotations.
-2. One common offset (in eighths of an octave) is searched by bisection: the largest that
-   keeps the measured error under the bound.
+2. One common offset (in eighths of an octave) is searched, galloping then bisecting: the
+   largest that keeps the measured error under the bound.
 3. Coordinate ascent: each track in turn, the most expensive first, tries coarser steps (2x,
-   then 1.41x, 1.19x, 1.09x) and keeps one when the measured error still holds and bits fall.
+   then 1.41x, 1.19x, 1.09x: one pass each) and keeps one when the measured error still
+   holds and bits fall.
 4. ``ChunkRefiner``: the same ascent within each chunk, over a coarser offset of each
    animated track's grid for that chunk alone.
 Every trial decodes exactly as the decoder will (one track changed at a time) and measures
@@ -26,7 +27,7 @@ from .vbr_probe import Probe
 from .vbr_stream import MAX_OFFSET, chunk_bits
 from .vbr_tracks import ANIMATED, DEFAULT, ROTATION, SCALE, TRANSLATION, Quantized, Track, code_for_step
 
-_ASCENT_DELTAS = (8, 4, 2, 1, 4, 2, 1)
+_ASCENT_DELTAS = (8, 4, 2, 1)
 
 
 def leverage(motion, shell: np.ndarray) -> np.ndarray:
@@ -96,22 +97,39 @@ class Search:
 
     def run(self, lev: np.ndarray) -> list[Quantized]:
         base = self.start_codes(lev)
-        lo, hi = -64, 40                          # offsets: lo known good (tiny steps), hi bad
-        self.apply(base + hi)
-        if self.feasible():
-            lo = hi
-        while hi - lo > 1:
-            mid = (lo + hi) // 2
-            self.apply(base + mid)
-            if self.feasible():
-                lo = mid
-            else:
-                hi = mid
-        codes = np.clip(base + lo, 0, 255)
+        codes = np.clip(base + self._common_offset(base), 0, 255)
         self.apply(codes)
         for delta in _ASCENT_DELTAS:
             codes = self._ascend(codes, delta)
         return [self.quantized(i, int(c)) for i, c in enumerate(codes)]
+
+    def _common_offset(self, base: np.ndarray, lowest: int = -64, highest: int = 40) -> int:
+        """The largest offset of all start codes that keeps the bound: galloping from a first
+        guess (finer than the start: the errors of a chain's joints add up), then bisection.
+        ``lowest`` (tiny steps) is taken as good."""
+        def good(offset: int) -> bool:
+            self.apply(base + offset)
+            return self.feasible()
+
+        step = 8
+        if good(-16):
+            lo, hi = -16, -16 + step
+            while hi <= highest and good(hi):
+                lo, hi, step = hi, hi + step, 2 * step
+            if hi > highest:
+                return lo
+        else:
+            lo, hi = -16 - step, -16
+            while lo > lowest and not good(lo):
+                lo, hi, step = lo - step, lo, 2 * step
+            lo = max(lo, lowest)
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if good(mid):
+                lo = mid
+            else:
+                hi = mid
+        return lo
 
     def _ascend(self, codes: np.ndarray, delta: int) -> np.ndarray:
         self.probe.refresh()                      # rounding of kept moves: one pass at most
@@ -160,7 +178,7 @@ class ChunkRefiner:
         offsets = np.zeros((len(self.animated), n_chunks), np.int64)
         best = [self._try(k, offsets[k]) for k in range(len(self.animated))]
         probe = self.search.probe
-        for delta in _ASCENT_DELTAS[:4]:
+        for delta in _ASCENT_DELTAS:
             probe.refresh()
             for k in np.argsort([-b[2].sum() for b in best], kind="stable"):
                 new = offsets[k] + delta
