@@ -67,10 +67,12 @@ def _subtrees(parents: np.ndarray) -> list[np.ndarray | slice]:
 
 
 def _joint_errors(got: np.ndarray, target: np.ndarray) -> np.ndarray:
-    """Largest vertex distance of each frame and joint, [F, S] (got, target [F, S, 3, 3])."""
+    """Largest vertex distance of each frame and joint, [F, S] (got, target [F, S, 3, 3]).
+    (einsum and elementwise maxima: numpy's reductions over axes of 3 are several times
+    slower.)"""
     d = got - target
-    d *= d
-    return np.sqrt(d.sum(axis=-1).max(axis=-1))
+    e = np.einsum("...k,...k->...", d, d)
+    return np.sqrt(np.maximum(np.maximum(e[..., 0], e[..., 1]), e[..., 2]))
 
 
 class _Rigid:

@@ -62,22 +62,23 @@ def plan(n: np.ndarray) -> Plan:
 def chunk_bits(n: np.ndarray, chunks: list[tuple[int, int]]) -> np.ndarray:
     """``plan(n[a:b]).bits`` of every chunk [C], computed for all chunks at once (the
     search's cost of a track on a grid): chunks side by side, a short last one padded
-    (the padding zeroed before counting)."""
+    (the padding zeroed before counting), samples on the last axis (numpy reduces it
+    fastest)."""
     starts = np.array([a for a, _ in chunks], np.int64)
     lengths = np.array([b - a for a, b in chunks], np.int64)
     width = int(lengths.max())
     rows = starts[:, None] + np.minimum(np.arange(width), lengths[:, None] - 1)
-    e0 = n[rows]                                                       # [C, L, 3]
-    e1 = np.concatenate([e0[:, :1], np.diff(e0, axis=1)], axis=1)
-    e2 = np.concatenate([e1[:, :1], np.diff(e1, axis=1)], axis=1)
-    z = zigzag(np.stack([e0, e1, e2]))                                 # [order, C, L, 3]
-    heads = np.zeros(z.shape[:2] + (3,), np.int64)                     # head bits per component
-    heads[1] = _bit_lengths(z[1, :, 0])
-    heads[2] = 2 * _bit_lengths(np.maximum(z[2, :, 0], z[2, :, min(1, width - 1)]))
-    z[1, :, :1] = 0                                                    # heads are not Rice-coded
-    z[2, :, :2] = 0
+    e0 = n[rows].transpose(0, 2, 1)                                    # [C, 3, L]
+    e1 = np.concatenate([e0[..., :1], np.diff(e0, axis=-1)], axis=-1)
+    e2 = np.concatenate([e1[..., :1], np.diff(e1, axis=-1)], axis=-1)
+    z = zigzag(np.stack([e0, e1, e2]))                                 # [order, C, 3, L]
+    heads = np.zeros(z.shape[:3], np.int64)                            # head bits per component
+    heads[1] = _bit_lengths(z[1, ..., 0])
+    heads[2] = 2 * _bit_lengths(np.maximum(z[2, ..., 0], z[2, ..., min(1, width - 1)]))
+    z[1, ..., :1] = 0                                                  # heads are not Rice-coded
+    z[2, ..., :2] = 0
     if lengths.min() < width:
-        z[:, np.arange(width)[None] >= lengths[:, None]] = 0
+        z = np.where((np.arange(width)[None] < lengths[:, None])[None, :, None, :], z, np.uint64(0))
     orders = np.arange(3)[:, None]
     counts = lengths[None] - orders                                    # [order, C]
     bits = (_ORDER_BITS + 3 * (_K_BITS + _WIDTH_BITS) + heads.sum(axis=2)
@@ -92,16 +93,16 @@ def _bit_lengths(z: np.ndarray) -> np.ndarray:
 
 
 def _rice_bits(z: np.ndarray, counts: np.ndarray) -> np.ndarray:
-    """Fewest Rice bits of each series z [..., L, 3] of ``counts`` [...] values (zeros past
-    them) -> [..., 3], k in 0..MAX_K.
+    """Fewest Rice bits of each series z [..., L] of ``counts`` [...] values (zeros past
+    them) -> [...], k in 0..MAX_K.
 
     The cost n (k + 1) + sum(z >> k) is convex in k, so it is evaluated on a window of
     five k around log2 of the mean; a minimum on the window's edge (not the range's) is
     not proven and falls back to every k."""
-    counts = counts[..., None]
-    mean = z.sum(axis=-2, dtype=np.float64) / counts
+    counts = counts.reshape(counts.shape + (1,) * (z.ndim - 1 - counts.ndim))
+    mean = z.sum(axis=-1, dtype=np.float64) / counts
     lo = np.clip(np.floor(np.log2(mean + 1.0)).astype(np.int64) - 2, 0, MAX_K - 4)
-    ks = lo[None] + np.arange(5).reshape((5,) + (1,) * lo.ndim)       # [5, ..., 3]
+    ks = lo[None] + np.arange(5).reshape((5,) + (1,) * lo.ndim)       # [5, ...]
     cost = _rice_costs(z, ks, counts)
     at = cost.argmin(axis=0)
     k = np.take_along_axis(ks, at[None], 0)[0]
@@ -114,8 +115,8 @@ def _rice_bits(z: np.ndarray, counts: np.ndarray) -> np.ndarray:
 
 
 def _rice_costs(z: np.ndarray, ks: np.ndarray, counts: np.ndarray) -> np.ndarray:
-    """Rice bits of z [..., L, 3] for parameters ks [K, ..., 3] -> [K, ..., 3]."""
-    shifted = (z[None] >> ks[..., None, :].astype(np.uint64)).sum(axis=-2).astype(np.int64)
+    """Rice bits of z [..., L] for parameters ks [K, ...] -> [K, ...]."""
+    shifted = (z[None] >> ks[..., None].astype(np.uint64)).sum(axis=-1).astype(np.int64)
     return counts * (ks + 1) + shifted
 
 
