@@ -190,7 +190,7 @@ class Probe:
             if self.wscale is not None:
                 t = t * self.wscale[:, p]
             r1 = quat.mul(self.rot[:, p], r)
-            p1 = self.pos[:, p] + quat.rotate(self.rot[:, p], t)
+            p1 = self.pos[:, p] + np.einsum("fk,fkl->fl", t, _axes(self.rot[:, p]))
         p0 = self.pos[:, joint].copy()
         move = _Rigid(p0, p1, quat.mul(r1, quat.conj(self.rot[:, joint])))
         # |new - target| <= |now - target| + how far the vertex moves; a vertex lies within

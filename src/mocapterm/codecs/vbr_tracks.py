@@ -78,6 +78,8 @@ class Track:
         else:
             self.vectors = np.asarray(values, dtype=np.float64) - (1.0 if kind == SCALE else 0.0)
             self.relative = self.vectors
+        self._lo, self._hi = (self.vectors.min(axis=0), self.vectors.max(axis=0)) if len(self.vectors) else (0, 0)
+        self._ref_q = ref_to_quat(self.ref) if kind == ROTATION else None
         span = np.abs(self.relative).max() if self.relative.size else 0.0
         span = max(span, np.abs(self.vectors).max() if self.vectors.size else 0.0)
         self.min_code = code_for_step(span / MAX_INDEX) + 1 if span > 0 else 0
@@ -85,26 +87,28 @@ class Track:
     def quantize(self, code: int) -> Quantized:
         code = int(np.clip(max(code, self.min_code), 0, MAX_CODE))
         step = float(step_of(code))
-        v = self.vectors
-        lo, hi = v.min(axis=0), v.max(axis=0)
+        lo, hi = self._lo, self._hi
         if np.all(hi - lo <= step):                           # one grid cell: constant
             c = np.round((lo + hi) / 2.0 / step).astype(np.int64)
             kind = DEFAULT if not c.any() else CONSTANT
-            return Quantized(kind, code, constant=c, decoded=self._rebuild_constant(c, step, len(v)))
-        n = np.round(self.relative / step).astype(np.int64)
-        q = Quantized(ANIMATED, code, ref=self.ref if self.kind == ROTATION else None, indices=n)
-        q.decoded = rebuild_animated(self.kind, n, step, q.ref)
-        return q
+            return Quantized(kind, code, constant=c, decoded=self._rebuild_constant(c, step, len(self.vectors)))
+        n, decoded = self._on_grid(step)
+        return Quantized(ANIMATED, code, ref=self.ref if self.kind == ROTATION else None, indices=n,
+                         decoded=decoded)
 
     def on_grids(self, codes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Grid indices [F, 3] and decoded samples of the animated representation with
         frame f on grid ``codes[f]`` (each chunk on its own grid)."""
         codes = np.clip(np.maximum(codes, self.min_code), 0, MAX_CODE)
-        step = step_of(codes)[:, None]
+        return self._on_grid(step_of(codes)[:, None])
+
+    def _on_grid(self, step) -> tuple[np.ndarray, np.ndarray]:
+        """Grid indices and decoded samples for a step (a number, or one a frame [F, 1]);
+        the decoder's arithmetic (``rebuild_animated``)."""
         n = np.round(self.relative / step).astype(np.int64)
         v = n * step
         if self.kind == ROTATION:
-            return n, quat.mul(ref_to_quat(self.ref)[None], quat.exp(v / 2.0))
+            return n, quat.mul(self._ref_q[None], quat.exp(v / 2.0))
         return n, v + (1.0 if self.kind == SCALE else 0.0)
 
     def _rebuild_constant(self, c: np.ndarray, step: float, n_frames: int) -> np.ndarray:
