@@ -29,7 +29,8 @@ def main():
         path = CORPUS / "bvh" / name
         size_mb = path.stat().st_size / 1e6
         ours = best_of(lambda: bvh.read_bvh(path))
-        with_numpy = best_of(lambda: _read_without_accelerator(path))
+        with_numpy = best_of(lambda: bvh.read_bvh(path, use_c=False))
+        previous = best_of(lambda: _read_with_numpy_euler(path))
         theirs = best_of(lambda: pybvh.read_bvh_file(path))
         bvhio_euler = best_of(lambda: bvhio.readAsBvh(str(path)), repeat=3)
         bvhio_quat = best_of(lambda: bvhio.readAsHierarchy(str(path)), repeat=1)
@@ -43,7 +44,9 @@ def main():
         rows += [
             {"file": f"{name} ({size_mb:.1f} MB, {m.n_frames} frames)", "task": "load, quaternions",
              "mocapterm": ms(ours), "peer": f"pybvh {ms(theirs)}", "ratio": f"{theirs / ours:.2f}x"},
-            {"file": "", "task": "load, numpy parser (no C accelerator)", "mocapterm": ms(with_numpy),
+            {"file": "", "task": "load, C parser + numpy Euler (the previous pipeline)", "mocapterm": ms(previous),
+             "peer": f"pybvh {ms(theirs)}", "ratio": f"{theirs / previous:.2f}x"},
+            {"file": "", "task": "load, numpy only (no C accelerator)", "mocapterm": ms(with_numpy),
              "peer": f"pybvh {ms(theirs)}", "ratio": f"{theirs / with_numpy:.2f}x"},
             {"file": "", "task": "load", "mocapterm": ms(ours), "peer": f"bvhio readAsBvh (Euler) {ms(bvhio_euler)}",
              "ratio": f"{bvhio_euler / ours:.0f}x"},
@@ -64,13 +67,14 @@ def _uncached_joint_positions(b):
     return b.joint_positions()
 
 
-def _read_without_accelerator(path):
-    saved = textnum._c_parse
-    textnum._c_parse = None
+def _read_with_numpy_euler(path):
+    """The load as it was before the fused C pass: C number parser, numpy Euler angles."""
+    saved = bvh._c_euler
+    bvh._c_euler = None
     try:
         return bvh.read_bvh(path)
     finally:
-        textnum._c_parse = saved
+        bvh._c_euler = saved
 
 
 if __name__ == "__main__":
