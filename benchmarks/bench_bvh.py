@@ -10,6 +10,7 @@ than pybvh's joint_positions(); metadata-only read of a 3 MB BVH under 2 ms.
 from __future__ import annotations
 
 import sys
+import time
 import warnings
 
 from common import CORPUS, best_of, machine, ms, table
@@ -28,10 +29,13 @@ def main():
     for name in ("94_01.bvh", "01_03.bvh"):
         path = CORPUS / "bvh" / name
         size_mb = path.stat().st_size / 1e6
-        ours = best_of(lambda: bvh.read_bvh(path))
-        with_numpy = best_of(lambda: bvh.read_bvh(path, use_c=False))
-        previous = best_of(lambda: _read_with_numpy_euler(path))
-        theirs = best_of(lambda: pybvh.read_bvh_file(path))
+        loads = _interleaved({
+            "ours": lambda: bvh.read_bvh(path),
+            "numpy": lambda: bvh.read_bvh(path, use_c=False),
+            "previous": lambda: _read_with_numpy_euler(path),
+            "pybvh": lambda: pybvh.read_bvh_file(path),
+        })
+        ours, with_numpy, previous, theirs = (loads[k] for k in ("ours", "numpy", "previous", "pybvh"))
         bvhio_euler = best_of(lambda: bvhio.readAsBvh(str(path)), repeat=3)
         bvhio_quat = best_of(lambda: bvhio.readAsHierarchy(str(path)), repeat=1)
         m = bvh.read_bvh(path)
@@ -62,6 +66,20 @@ def main():
     print(table(rows, ["file", "task", "mocapterm", "peer", "ratio"]))
 
 
+def _interleaved(fns: dict, repeat: int = 9) -> dict:
+    """Best wall time of each function, run in turns (one of each a round): on a shared
+    machine load comes and goes, and runs in turns see the same conditions."""
+    best = {k: float("inf") for k in fns}
+    for fn in fns.values():
+        fn()   # warm caches and imports
+    for _ in range(repeat):
+        for k, fn in fns.items():
+            t = time.perf_counter()
+            fn()
+            best[k] = min(best[k], time.perf_counter() - t)
+    return best
+
+
 def _uncached_joint_positions(b):
     b._node_positions_cached = None   # pybvh caches FK; time the computation, not the cache
     return b.joint_positions()
@@ -69,12 +87,12 @@ def _uncached_joint_positions(b):
 
 def _read_with_numpy_euler(path):
     """The load as it was before the fused C pass: C number parser, numpy Euler angles."""
-    saved = bvh._c_euler
-    bvh._c_euler = None
+    saved = bvh._c_euler, bvh._c_frames
+    bvh._c_euler = bvh._c_frames = None
     try:
         return bvh.read_bvh(path)
     finally:
-        bvh._c_euler = saved
+        bvh._c_euler, bvh._c_frames = saved
 
 
 if __name__ == "__main__":

@@ -300,6 +300,51 @@ def test_accelerated_and_numpy_euler_agree_for_every_order_and_any_angle(tmp_pat
     assert np.allclose(a.translations[:, -1], np.stack([np.full(60, 4.0), values[:, -3], np.full(60, 6.0)], 1))
 
 
+BLOCK_HEAD = ("HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition Zposition Zrotation "
+              "Xrotation Yrotation\nJOINT c\n{\nOFFSET 0 1 0\nCHANNELS 2 Yrotation Xposition\nEnd Site\n"
+              "{\nOFFSET 0 1 0\n}\n}\n}\nMOTION\nFrames: 3\nFrame Time: 0.01\n")
+BLOCKS = {
+    "clean": "1 2 3 10 20 30 5 6\n4 5 6 40 50 60 7 8\n-1 -2 -3 -4 -5 -6 -7 -8\n",
+    "crlf, tabs, blank lines, no final newline": "1 2 3 10 20 30 5 6\r\n\r\n4\t5 6 40 50 60 7 8\n  \n-1 -2 -3 -4 -5 -6 -7 -8",
+    "fewer rows than the header": "1 2 3 10 20 30 5 6\n",
+    "more rows than the header": "1 2 3 10 20 30 5 6\n" * 5,
+    "a short line": "1 2 3 10 20 30 5 6\n4 5 6 40 50 60 7\n-1 -2 -3 -4 -5 -6 -7 -8\n",
+    "a long line": "1 2 3 10 20 30 5 6 9\n4 5 6 40 50 60 7 8\n-1 -2 -3 -4 -5 -6 -7 -8\n",
+    "a frame over two lines": "1 2 3 10\n20 30 5 6\n4 5 6 40 50 60 7 8\n-1 -2 -3 -4 -5 -6 -7 -8\n",
+    "not a number": "1 2 3 10 20 30 5 6\n4 5 6 4x0 50 60 7 8\n",
+    "nan": "1 2 3 10 20 30 5 6\n4 5 6 nan 50 60 7 8\n",
+    "overflow": "1 2 3 10 20 30 5 6\n4 5 6 1e999 50 60 7 8\n",
+    "a bad last token": "1 2 3 10 20 30 5 6\n4 5 6 40 50 60 7 8e",
+}
+
+
+@pytest.mark.parametrize("block", BLOCKS, ids=str)
+def test_single_pass_and_two_pass_reads_agree(block, tmp_path, monkeypatch):
+    """The single C pass (text to quaternions a line at a time) hands every block that is not
+    clean to the two-pass path, so both give the same motion, warning or error."""
+    p = tmp_path / "b.bvh"
+    p.write_text(BLOCK_HEAD + BLOCKS[block])
+
+    def outcome():
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                m = bvh.read_bvh(p)
+            except FormatError as exc:
+                return str(exc), None
+        return [str(w.message) for w in caught], m
+
+    single = outcome()
+    monkeypatch.setattr(bvh, "_c_frames", None)
+    two = outcome()
+    assert single[0] == two[0]
+    if single[1] is not None:
+        _same_motion(single[1], two[1])
+        assert np.array_equal(single[1].rotations, two[1].rotations)
+    if block == "clean":
+        assert single[1].n_frames == 3 and np.allclose(single[1].translations[:, 1, 0], [6, 8, -8])
+
+
 def synthetic_bvh(frames: int) -> bytes:
     header = ("HIERARCHY\nROOT h\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition Zposition "
               "Zrotation Xrotation Yrotation\nJOINT c\n{\nOFFSET 0 1 0\nCHANNELS 3 Zrotation "

@@ -22,7 +22,8 @@
  *
  * 3. forward_kinematics: world transforms of all joints for all frames (see below).
  *
- * 4. euler_channels: a BVH motion block into quaternions, translations and the Euler hint.
+ * 4. euler_channels: a BVH motion block into quaternions, translations and the Euler hint;
+ *    bvh_frames: the same straight from the text, parsing and converting a line at a time.
  *
  * All have Python implementations that give the same results (tests compare them).
  */
@@ -394,80 +395,161 @@ static void sin_cos_libm(const double *x, Py_ssize_t n, double *sn, double *cs) 
     for (Py_ssize_t i = 0; i < n; i++) { sn[i] = sin(x[i]); cs[i] = cos(x[i]); }
 }
 
+/* What the Euler pass needs to know of the hierarchy: see euler_channels. */
+typedef struct {
+    Py_ssize_t J, C;
+    const int64_t *rc, *ax, *pc;   /* [J, 3] each */
+    const double *off;             /* [J, 3] */
+    double *half, *S, *Cs;         /* work: [3 J] each */
+} Layout;
+
+/* One frame's row of C numbers (degrees) into its hint, rotations and translations. */
+static void convert_frame(const Layout *L, const double *v, double *h, double *q, double *t) {
+    const double DEG = 3.14159265358979323846 / 180.0;
+    Py_ssize_t n = 3 * L->J;
+    double big = 0.0;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        double ang = L->rc[i] >= 0 ? v[L->rc[i]] * DEG : 0.0;
+        h[i] = ang;
+        L->half[i] = 0.5 * ang;
+        big = fmax(big, fabs(ang));
+        t[i] = L->pc[i] >= 0 ? v[L->pc[i]] : L->off[i];
+    }
+    if (big < 2097152.0) sin_cos(L->half, n, L->S, L->Cs);
+    else sin_cos_libm(L->half, n, L->S, L->Cs);
+    for (Py_ssize_t j = 0; j < L->J; j++) {
+        const int64_t *a = L->ax + 3 * j;
+        const double *s = L->S + 3 * j, *c = L->Cs + 3 * j;
+        /* e = +1 for cyclic orders (XYZ, YZX, ZXY), -1 otherwise */
+        double e = ((a[1] - a[0] + 3) % 3 == 1) ? 1.0 : -1.0;
+        double c1c2 = c[0] * c[1], s1s2 = s[0] * s[1], s1c2 = s[0] * c[1], c1s2 = c[0] * s[1];
+        double *o = q + 4 * j;
+        o[0] = c1c2 * c[2] - e * s1s2 * s[2];
+        o[1 + a[0]] = s1c2 * c[2] + e * c1s2 * s[2];
+        o[1 + a[1]] = c1s2 * c[2] - e * s1c2 * s[2];
+        o[1 + a[2]] = c1c2 * s[2] + e * s1s2 * c[2];
+    }
+}
+
+/* The buffers shared by euler_channels and bvh_frames: the layout arrays [J, 3] and the
+ * three outputs of `frames` frames. Returns 0, or -1 with an exception set. */
+typedef struct { Py_buffer rc, ax, pc, off, h, r, t; int held; } LayoutBuffers;
+
+static void release_layout(LayoutBuffers *B) {
+    Py_buffer *all[7] = {&B->rc, &B->ax, &B->pc, &B->off, &B->h, &B->r, &B->t};
+    for (int i = 0; i < B->held; i++) PyBuffer_Release(all[i]);
+    B->held = 0;
+}
+
+static int get_layout(PyObject *const *objs, Py_ssize_t F, Py_ssize_t C, Py_ssize_t J,
+                      LayoutBuffers *B, Layout *L) {
+    Py_buffer *all[7] = {&B->rc, &B->ax, &B->pc, &B->off, &B->h, &B->r, &B->t};
+    const Py_ssize_t items[7] = {J * 3, J * 3, J * 3, J * 3, F * J * 3, F * J * 4, F * J * 3};
+    const char *names[7] = {"rot_cols", "axes", "pos_cols", "offsets", "out_hint", "out_rotations",
+                            "out_translations"};
+    B->held = 0;
+    for (int i = 0; i < 7; i++) {
+        if (get_buf(objs[i], all[i], i >= 4, items[i], names[i]) < 0) { release_layout(B); return -1; }
+        B->held++;
+    }
+    const int64_t *rc = B->rc.buf, *ax = B->ax.buf, *pc = B->pc.buf;
+    for (Py_ssize_t i = 0; i < J * 3; i++) {
+        if (rc[i] < -1 || rc[i] >= C || pc[i] < -1 || pc[i] >= C || ax[i] < 0 || ax[i] > 2) {
+            PyErr_SetString(PyExc_ValueError, "a column or axis index is out of range");
+            release_layout(B);
+            return -1;
+        }
+    }
+    double *work = PyMem_Malloc((size_t)(J > 0 ? J : 1) * 9 * sizeof(double));
+    if (!work) { release_layout(B); PyErr_NoMemory(); return -1; }
+    *L = (Layout){J, C, rc, ax, pc, B->off.buf, work, work + 3 * J, work + 6 * J};
+    return 0;
+}
+
+/* euler_channels(frames, columns, joints, values, rot_cols, axes, pos_cols, offsets,
+ *                out_hint, out_rotations, out_translations): the motion block already
+ * parsed into values [F, C]; see the comment above sin_cos for the arrays. */
 static PyObject *euler_channels(PyObject *self, PyObject *args) {
     Py_ssize_t F, C, J;
-    PyObject *vo, *rco, *axo, *pco, *offo, *ho, *ro, *to;
-    if (!PyArg_ParseTuple(args, "nnnOOOOOOOO", &F, &C, &J, &vo, &rco, &axo, &pco, &offo, &ho, &ro, &to))
+    PyObject *vo, *objs[7];
+    if (!PyArg_ParseTuple(args, "nnnOOOOOOOO", &F, &C, &J, &vo, &objs[0], &objs[1], &objs[2],
+                          &objs[3], &objs[4], &objs[5], &objs[6]))
         return NULL;
     if (F < 0 || C < 0 || J < 0) {
         PyErr_SetString(PyExc_ValueError, "frames, columns and joints must be >= 0");
         return NULL;
     }
-    Py_buffer rcb, axb, pcb, vb, offb, hb, rb, tb;
-    int ok = 0;
-    if (get_buf(rco, &rcb, 0, J * 3, "rot_cols") < 0) return NULL;
-    if (get_buf(axo, &axb, 0, J * 3, "axes") < 0) goto e0;
-    if (get_buf(pco, &pcb, 0, J * 3, "pos_cols") < 0) goto e1;
-    if (get_buf(vo, &vb, 0, F * C, "values") < 0) goto e2;
-    if (get_buf(offo, &offb, 0, J * 3, "offsets") < 0) goto e3;
-    if (get_buf(ho, &hb, 1, F * J * 3, "out_hint") < 0) goto e4;
-    if (get_buf(ro, &rb, 1, F * J * 4, "out_rotations") < 0) goto e5;
-    if (get_buf(to, &tb, 1, F * J * 3, "out_translations") < 0) goto e6;
-    {
-        const int64_t *rc = rcb.buf, *ax = axb.buf, *pc = pcb.buf;
-        for (Py_ssize_t i = 0; i < J * 3; i++) {
-            if (rc[i] < -1 || rc[i] >= C || pc[i] < -1 || pc[i] >= C || ax[i] < 0 || ax[i] > 2) {
-                PyErr_SetString(PyExc_ValueError, "a column or axis index is out of range");
-                goto e7;
-            }
-        }
-        const double *V = vb.buf, *off = offb.buf;
-        double *H = hb.buf, *R = rb.buf, *T = tb.buf;
-        const double DEG = 3.14159265358979323846 / 180.0;
-        /* Per frame: gather the angles (the hint), cos and sin of all halves in one
-         * vectorized pass, then the products. */
-        double *work = PyMem_Malloc((size_t)(J > 0 ? J : 1) * 9 * sizeof(double));
-        if (!work) { PyErr_NoMemory(); goto e7; }
-        double *half = work, *S = work + 3 * J, *Cs = work + 6 * J;
-        for (Py_ssize_t f = 0; f < F; f++) {
-            const double *v = V + f * C;
-            double *h = H + f * J * 3, *q = R + f * J * 4, *t = T + f * J * 3;
-            double big = 0.0;
-            for (Py_ssize_t i = 0; i < 3 * J; i++) {
-                double ang = rc[i] >= 0 ? v[rc[i]] * DEG : 0.0;
-                h[i] = ang;
-                half[i] = 0.5 * ang;
-                big = fmax(big, fabs(ang));
-                t[i] = pc[i] >= 0 ? v[pc[i]] : off[i];
-            }
-            if (big < 2097152.0) sin_cos(half, 3 * J, S, Cs);
-            else sin_cos_libm(half, 3 * J, S, Cs);   /* also NaN: the caller rejects those */
-            for (Py_ssize_t j = 0; j < J; j++) {
-                const int64_t *a = ax + 3 * j;
-                const double *s = S + 3 * j, *c = Cs + 3 * j;
-                /* e = +1 for cyclic orders (XYZ, YZX, ZXY), -1 otherwise */
-                double e = ((a[1] - a[0] + 3) % 3 == 1) ? 1.0 : -1.0;
-                double c1c2 = c[0] * c[1], s1s2 = s[0] * s[1], s1c2 = s[0] * c[1], c1s2 = c[0] * s[1];
-                double *o = q + 4 * j;
-                o[0] = c1c2 * c[2] - e * s1s2 * s[2];
-                o[1 + a[0]] = s1c2 * c[2] + e * c1s2 * s[2];
-                o[1 + a[1]] = c1s2 * c[2] - e * s1c2 * s[2];
-                o[1 + a[2]] = c1c2 * s[2] + e * s1s2 * c[2];
-            }
-        }
-        PyMem_Free(work);
-        ok = 1;
-    }
-e7: PyBuffer_Release(&tb);
-e6: PyBuffer_Release(&rb);
-e5: PyBuffer_Release(&hb);
-e4: PyBuffer_Release(&offb);
-e3: PyBuffer_Release(&vb);
-e2: PyBuffer_Release(&pcb);
-e1: PyBuffer_Release(&axb);
-e0: PyBuffer_Release(&rcb);
-    if (!ok) return NULL;
+    Py_buffer vb;
+    if (get_buf(vo, &vb, 0, F * C, "values") < 0) return NULL;
+    LayoutBuffers B;
+    Layout L;
+    if (get_layout(objs, F, C, J, &B, &L) < 0) { PyBuffer_Release(&vb); return NULL; }
+    const double *V = vb.buf;
+    double *H = B.h.buf, *R = B.r.buf, *T = B.t.buf;
+    for (Py_ssize_t f = 0; f < F; f++)
+        convert_frame(&L, V + f * C, H + f * J * 3, R + f * J * 4, T + f * J * 3);
+    PyMem_Free(L.half);
+    release_layout(&B);
+    PyBuffer_Release(&vb);
     Py_RETURN_NONE;
+}
+
+/* bvh_frames(buffer, start, max_frames, columns, joints, rot_cols, axes, pos_cols, offsets,
+ *            out_hint, out_rotations, out_translations) -> frames, or -1
+ * The single pass: parse the motion block a line at a time into a row of `columns` numbers
+ * and convert it at once, so no [F, C] array is written and read back. Outputs hold
+ * max_frames frames. Returns -1 (filling nothing the caller may use) for anything but a
+ * clean block: a line without exactly `columns` numbers, a token that is not a number, a
+ * non-finite value, more than max_frames rows. The caller then takes the two-pass path,
+ * which reads what there is and says what is wrong. */
+static PyObject *bvh_frames(PyObject *self, PyObject *args) {
+    Py_buffer buf;
+    Py_ssize_t start, F, C, J;
+    PyObject *objs[7];
+    if (!PyArg_ParseTuple(args, "y*nnnnOOOOOOO", &buf, &start, &F, &C, &J, &objs[0], &objs[1],
+                          &objs[2], &objs[3], &objs[4], &objs[5], &objs[6]))
+        return NULL;
+    if (F < 0 || C < 1 || J < 0) {
+        PyBuffer_Release(&buf);
+        PyErr_SetString(PyExc_ValueError, "frames and joints must be >= 0, columns >= 1");
+        return NULL;
+    }
+    LayoutBuffers B;
+    Layout L;
+    if (get_layout(objs, F, C, J, &B, &L) < 0) { PyBuffer_Release(&buf); return NULL; }
+    double *row = PyMem_Malloc((size_t)C * sizeof(double));
+    if (!row) { PyMem_Free(L.half); release_layout(&B); PyBuffer_Release(&buf); return PyErr_NoMemory(); }
+    double *H = B.h.buf, *R = B.r.buf, *T = B.t.buf;
+    const char *base = (const char *)buf.buf, *end = base + buf.len;
+    const char *p = base + (start < 0 || start > buf.len ? buf.len : start);
+    const char *last_sep = end - 1;   /* as in scan_floats: no bounds checks before it */
+    while (last_sep >= p && !is_space((unsigned char)*last_sep)) last_sep--;
+    Py_ssize_t rows = 0, col = 0;
+    int clean = 1;
+    for (;;) {
+        if (p >= end || *p == '\n') {
+            if (col) {
+                if (col != C || rows >= F) { clean = 0; break; }
+                convert_frame(&L, row, H + rows * J * 3, R + rows * J * 4, T + rows * J * 3);
+                rows++;
+                col = 0;
+            }
+            if (p >= end) break;
+            p++;
+            continue;
+        }
+        if (is_space((unsigned char)*p)) { p++; continue; }
+        double x;
+        const char *t = p < last_sep ? scan_token(p, end, -1, &x, 0) : scan_token(p, end, -1, &x, 1);
+        if (!t || col >= C || !isfinite(x)) { clean = 0; break; }
+        row[col++] = x;
+        p = t;
+    }
+    PyMem_Free(row);
+    PyMem_Free(L.half);
+    release_layout(&B);
+    PyBuffer_Release(&buf);
+    return PyLong_FromSsize_t(clean ? rows : -1);
 }
 
 static PyMethodDef methods[] = {
@@ -479,6 +561,8 @@ static PyMethodDef methods[] = {
      "parse_delimited(buffer, start, delimiter, columns) -> (bytearray of float64, rows, error_offset)"},
     {"forward_kinematics", forward_kinematics, METH_VARARGS,
      "forward_kinematics(frames, parents, rotations, translations, scales, out_positions, out_rotations)"},
+    {"bvh_frames", bvh_frames, METH_VARARGS,
+     "bvh_frames(buffer, start, max_frames, columns, joints, rot_cols, axes, pos_cols, offsets, out_hint, out_rotations, out_translations) -> frames or -1"},
     {"euler_channels", euler_channels, METH_VARARGS,
      "euler_channels(frames, columns, joints, values, rot_cols, axes, pos_cols, offsets, out_hint, out_rotations, out_translations)"},
     {NULL, NULL, 0, NULL}};

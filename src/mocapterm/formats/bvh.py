@@ -29,9 +29,10 @@ from ..plugins import hookimpl
 from ..textnum import parse_floats
 
 try:
+    from .._speedups import bvh_frames as _c_frames
     from .._speedups import euler_channels as _c_euler
 except ImportError:  # not built: the numpy path
-    _c_euler = None
+    _c_frames = _c_euler = None
 from .base import FormatPlugin
 
 _TOKEN = re.compile(rb"[{}]|[^\s{}]+")
@@ -308,6 +309,12 @@ class _Layout:
     orders: list          # the joint's rotation order ("ZXY"), completed with unlisted axes
     rot_cols: np.ndarray  # [J, 3] column of the k-th angle in that order, -1: not animated
     pos_cols: np.ndarray  # [J, 3] column of Xposition, Yposition, Zposition, -1: the OFFSET
+    n_channels: int
+
+    @property
+    def axes(self) -> np.ndarray:
+        """[J, 3] each order as axis numbers (X 0, Y 1, Z 2), for the C accelerator."""
+        return np.array([["XYZ".index(a) for a in o] for o in self.orders], dtype=np.int64).reshape(-1, 3)
 
     @classmethod
     def of(cls, channels: list) -> "_Layout":
@@ -321,32 +328,54 @@ class _Layout:
             rot.append([cols.get(f"{a}rotation", -1) for a in order])
             pos.append([cols.get(c, -1) for c in POSITION_CHANNELS])
         as_array = lambda a: np.array(a, dtype=np.int64).reshape(-1, 3)  # noqa: E731
-        return cls(orders, as_array(rot), as_array(pos))
+        return cls(orders, as_array(rot), as_array(pos), col)
 
 
-def _to_motion(h: _Hierarchy, values: np.ndarray, fps: float, name: str, meta: dict,
-               use_c: bool | None = None) -> Motion:
-    sk = _skeleton(h)
-    layout = _Layout.of(h.channels)
+def _motion_arrays(raw: bytes, data_start: int, frames: int, layout: _Layout, offsets: np.ndarray,
+                   path, use_c: bool | None):
+    """(hint, rotations, translations) of the motion block: the single C pass where it
+    applies, else the parse into [F, C] values and a conversion (C or numpy)."""
+    if use_c is not False:
+        arrays = _frames_c(raw, data_start, frames, layout, offsets)
+        if arrays is not None:
+            return arrays
+    values = _parse_values(raw, data_start, layout.n_channels, path, use_c)
     convert = _channels_c if (_c_euler is not None and use_c is not False) else _channels_numpy
-    hint, rot, trans = convert(values, layout, sk.offsets)
-    return Motion(sk, fps, rot, trans, channels=list(h.channels), name=name, meta=meta,
-                  euler_hint=hint)
+    return convert(values, layout, offsets)
+
+
+def _output_block(n_frames: int, n_joints: int):
+    """hint [F, J, 3], rotations [F, J, 4], translations [F, J, 3] in one allocation: numpy
+    puts big arrays on huge pages, and on the project's VM the page faults of three fresh
+    arrays cost more than filling them."""
+    n = n_frames * n_joints
+    block = np.empty(10 * n)
+    return (block[:3 * n].reshape(n_frames, n_joints, 3), block[3 * n:7 * n].reshape(n_frames, n_joints, 4),
+            block[7 * n:].reshape(n_frames, n_joints, 3))
+
+
+def _frames_c(raw: bytes, data_start: int, frames: int, layout: _Layout, offsets: np.ndarray):
+    """The single pass (text to quaternions a line at a time), or None where it does not
+    apply: no accelerator, no channels, or a block that is not clean (ragged lines, bad
+    numbers, more rows than the header says), which the two-pass path reads and reports."""
+    n_channels, n_joints = layout.n_channels, len(layout.orders)
+    if _c_frames is None or n_channels == 0:
+        return None
+    cap = min(frames, (len(raw) - data_start) // (2 * n_channels) + 1)   # a number takes 2 bytes
+    hint, rot, trans = _output_block(cap, n_joints)
+    rows = _c_frames(raw, data_start, cap, n_channels, n_joints, layout.rot_cols, layout.axes,
+                     layout.pos_cols, np.ascontiguousarray(offsets, dtype=np.float64), hint, rot, trans)
+    if rows < 0:
+        return None
+    return hint[:rows], rot[:rows], trans[:rows]
 
 
 def _channels_c(values: np.ndarray, layout: _Layout, offsets: np.ndarray):
-    """(hint, rotations, translations) in one pass of the C accelerator."""
+    """(hint, rotations, translations) of parsed values in one pass of the C accelerator."""
     n_frames, n_joints = values.shape[0], len(layout.orders)
-    axes = np.array([["XYZ".index(a) for a in o] for o in layout.orders], dtype=np.int64).reshape(-1, 3)
-    # One allocation for the three: numpy puts big arrays on huge pages, and on the
-    # project's VM the page faults of three fresh arrays cost more than filling them.
-    n = n_frames * n_joints
-    block = np.empty(10 * n)
-    hint = block[:3 * n].reshape(n_frames, n_joints, 3)
-    rot = block[3 * n:7 * n].reshape(n_frames, n_joints, 4)
-    trans = block[7 * n:].reshape(n_frames, n_joints, 3)
+    hint, rot, trans = _output_block(n_frames, n_joints)
     _c_euler(n_frames, values.shape[1], n_joints, np.ascontiguousarray(values), layout.rot_cols,
-             axes, layout.pos_cols, np.ascontiguousarray(offsets, dtype=np.float64), hint, rot, trans)
+             layout.axes, layout.pos_cols, np.ascontiguousarray(offsets, dtype=np.float64), hint, rot, trans)
     return hint, rot, trans
 
 
@@ -378,13 +407,13 @@ def read_bvh(path: str | os.PathLike, *, use_c: bool | None = None) -> Motion:
     hstart, hend = _split_motion(raw, path)
     h = _parse_hierarchy(raw[:hstart], path)
     frames, dt, data_start = _parse_motion_header(raw, hend, path)
-    n_channels = sum(len(c) for c in h.channels)
-    values = _parse_values(raw, data_start, n_channels, path, use_c)
-    if values.shape[0] != frames:
-        warnings.warn(f"{path}: the header says {frames} frames, the data has {values.shape[0]}; "
-                      f"reading {values.shape[0]}", MocaptermWarning, stacklevel=2)
-    meta = {"frame_time": dt}
-    return _to_motion(h, values, fps_of(dt), os.path.splitext(os.path.basename(path))[0], meta, use_c)
+    sk = _skeleton(h)
+    hint, rot, trans = _motion_arrays(raw, data_start, frames, _Layout.of(h.channels), sk.offsets, path, use_c)
+    if rot.shape[0] != frames:
+        warnings.warn(f"{path}: the header says {frames} frames, the data has {rot.shape[0]}; "
+                      f"reading {rot.shape[0]}", MocaptermWarning, stacklevel=2)
+    return Motion(sk, fps_of(dt), rot, trans, channels=list(h.channels),
+                  name=os.path.splitext(os.path.basename(path))[0], meta={"frame_time": dt}, euler_hint=hint)
 
 
 def _read_bytes(path) -> bytes:
