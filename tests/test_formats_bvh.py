@@ -359,6 +359,7 @@ def test_reader_and_writer_make_no_python_loop_over_frames(tmp_path):
         p.write_bytes(synthetic_bvh(n))
         return p
     assert_flat(make, bvh.read_bvh)
+    assert_flat(make, lambda p: bvh.read_bvh(p, use_c=False))   # the numpy fallback too
     motions = {n: bvh.read_bvh(make(n)) for n in (10, 2000)}
     assert_flat(lambda n: motions[n], lambda m: bvh.write_bvh(m, tmp_path / "w.bvh"), large=2000, slack=40)
 

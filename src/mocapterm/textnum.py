@@ -9,9 +9,10 @@ where a C compiler is present) and numpy otherwise; both give the same numbers.
 
 from __future__ import annotations
 
-import numpy as np
-
+import io
 import re
+
+import numpy as np
 
 try:
     from ._speedups import parse_delimited as _c_delimited
@@ -41,13 +42,16 @@ def parse_floats(buf: bytes, start: int = 0, *, use_c: bool | None = None):
 
 
 def _numpy_parse(buf: bytes, start: int):
-    lines = [ln for ln in buf[start:].splitlines() if ln.strip()]
+    body = buf[start:]
+    if not body.strip():
+        return np.zeros(0), 0, 0, -1
     try:
-        values = np.loadtxt(lines, comments=None, ndmin=2, dtype=np.float64) if lines else np.zeros((0, 0))
-        if np.isnan(values).any():
-            raise ValueError("nan")   # the C parser does not take 'nan' either: locate it below
+        # loadtxt reads the whole block in C (blank lines skipped): no Python loop a line
+        values = np.loadtxt(io.BytesIO(body), comments=None, ndmin=2, dtype=np.float64)
+        if not np.isfinite(values).all():
+            raise ValueError("nan")   # 'nan' and 'inf' are no numbers to the C parser: locate them below
         return values.ravel(), values.shape[0], values.shape[1], -1
-    except ValueError:
+    except (ValueError, UnicodeDecodeError):
         pass
     # Slow path, only for ragged or bad input: token by token, with offsets.
     out, rows, cols = [], 0, -2
