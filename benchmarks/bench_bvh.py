@@ -9,6 +9,7 @@ than pybvh's joint_positions(); metadata-only read of a 3 MB BVH under 2 ms.
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 import warnings
@@ -29,14 +30,16 @@ def main():
     for name in ("94_01.bvh", "01_03.bvh"):
         path = CORPUS / "bvh" / name
         size_mb = path.stat().st_size / 1e6
-        loads = _interleaved({
+        wall, cpu = _interleaved({
             "ours": lambda: bvh.read_bvh(path),
             "numpy": lambda: bvh.read_bvh(path, use_c=False),
             "previous": lambda: _read_with_numpy_euler(path),
             "pybvh": lambda: pybvh.read_bvh_file(path),
+            "bvhio": lambda: bvhio.readAsBvh(str(path)),
         })
-        ours, with_numpy, previous, theirs = (loads[k] for k in ("ours", "numpy", "previous", "pybvh"))
-        bvhio_euler = best_of(lambda: bvhio.readAsBvh(str(path)), repeat=3)
+        ours, with_numpy, previous, theirs, bvhio_euler = (
+            wall[k] for k in ("ours", "numpy", "previous", "pybvh", "bvhio"))
+        cpu_ratio = lambda mine, peer: f"{cpu[peer] / cpu[mine]:.2f}x"  # noqa: E731
         bvhio_quat = best_of(lambda: bvhio.readAsHierarchy(str(path)), repeat=1)
         m = bvh.read_bvh(path)
         b = pybvh.read_bvh_file(path)
@@ -47,13 +50,16 @@ def main():
         info = best_of(lambda: bvh.read_bvh_info(path), repeat=20)
         rows += [
             {"file": f"{name} ({size_mb:.1f} MB, {m.n_frames} frames)", "task": "load, quaternions",
-             "mocapterm": ms(ours), "peer": f"pybvh {ms(theirs)}", "ratio": f"{theirs / ours:.2f}x"},
+             "mocapterm": ms(ours), "peer": f"pybvh {ms(theirs)}", "ratio": f"{theirs / ours:.2f}x",
+             "CPU-time ratio": cpu_ratio("ours", "pybvh")},
             {"file": "", "task": "load, C parser + numpy Euler (the previous pipeline)", "mocapterm": ms(previous),
-             "peer": f"pybvh {ms(theirs)}", "ratio": f"{theirs / previous:.2f}x"},
+             "peer": f"pybvh {ms(theirs)}", "ratio": f"{theirs / previous:.2f}x",
+             "CPU-time ratio": cpu_ratio("previous", "pybvh")},
             {"file": "", "task": "load, numpy only (no C accelerator)", "mocapterm": ms(with_numpy),
-             "peer": f"pybvh {ms(theirs)}", "ratio": f"{theirs / with_numpy:.2f}x"},
+             "peer": f"pybvh {ms(theirs)}", "ratio": f"{theirs / with_numpy:.2f}x",
+             "CPU-time ratio": cpu_ratio("numpy", "pybvh")},
             {"file": "", "task": "load", "mocapterm": ms(ours), "peer": f"bvhio readAsBvh (Euler) {ms(bvhio_euler)}",
-             "ratio": f"{bvhio_euler / ours:.0f}x"},
+             "ratio": f"{bvhio_euler / ours:.0f}x", "CPU-time ratio": cpu_ratio("ours", "bvhio")},
             {"file": "", "task": "load", "mocapterm": ms(ours),
              "peer": f"bvhio readAsHierarchy (quaternions) {ms(bvhio_quat)}", "ratio": f"{bvhio_quat / ours:.0f}x"},
             {"file": "", "task": "world positions, all joints and frames", "mocapterm": ms(fk_ours),
@@ -62,22 +68,26 @@ def main():
              "peer": f"pybvh joint_positions {ms(fk_theirs)}", "ratio": f"{fk_theirs / fk_numpy:.1f}x"},
             {"file": "", "task": "metadata only", "mocapterm": ms(info), "peer": "(target < 2 ms)", "ratio": ""},
         ]
-    print(f"Machine: {machine()}; C accelerator built: {textnum.ACCELERATED}\n")
-    print(table(rows, ["file", "task", "mocapterm", "peer", "ratio"]))
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"Machine: {machine()}; C accelerator built: {textnum.ACCELERATED}; load average {load:.1f}\n")
+    print(table(rows, ["file", "task", "mocapterm", "peer", "ratio", "CPU-time ratio"]))
 
 
-def _interleaved(fns: dict, repeat: int = 9) -> dict:
-    """Best wall time of each function, run in turns (one of each a round): on a shared
-    machine load comes and goes, and runs in turns see the same conditions."""
-    best = {k: float("inf") for k in fns}
+def _interleaved(fns: dict, repeat: int = 5) -> tuple[dict, dict]:
+    """Best wall and best CPU time of each function, run in turns (one of each a round): on
+    a shared machine load comes and goes, and runs in turns see the same conditions; CPU
+    time leaves out the time other jobs held the core."""
+    wall = {k: float("inf") for k in fns}
+    cpu = dict(wall)
     for fn in fns.values():
         fn()   # warm caches and imports
     for _ in range(repeat):
         for k, fn in fns.items():
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             fn()
-            best[k] = min(best[k], time.perf_counter() - t)
-    return best
+            wall[k] = min(wall[k], time.perf_counter() - t)
+            cpu[k] = min(cpu[k], time.process_time() - c)
+    return wall, cpu
 
 
 def _uncached_joint_positions(b):
