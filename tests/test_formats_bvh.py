@@ -345,6 +345,16 @@ def test_single_pass_and_two_pass_reads_agree(block, tmp_path, monkeypatch):
         assert single[1].n_frames == 3 and np.allclose(single[1].translations[:, 1, 0], [6, 8, -8])
 
 
+def test_a_header_claiming_a_billion_frames_allocates_for_the_rows_there_are(tmp_path):
+    p = tmp_path / "lie.bvh"
+    p.write_text(BLOCK_HEAD.replace("Frames: 3", "Frames: 1000000000") + BLOCKS["clean"])
+    with pytest.warns(MocaptermWarning, match="the header says 1000000000 frames, the data has 3"):
+        m = bvh.read_bvh(p)
+    assert m.n_frames == 3
+    block = m.rotations.base
+    assert block is None or block.size <= 10 * 3 * 2     # 3 frames of 2 joints, not a billion
+
+
 def synthetic_bvh(frames: int) -> bytes:
     header = ("HIERARCHY\nROOT h\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition Zposition "
               "Zrotation Xrotation Yrotation\nJOINT c\n{\nOFFSET 0 1 0\nCHANNELS 3 Zrotation "

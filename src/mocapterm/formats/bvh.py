@@ -359,9 +359,11 @@ def _frames_c(raw: bytes, data_start: int, frames: int, layout: _Layout, offsets
     apply: no accelerator, no channels, or a block that is not clean (ragged lines, bad
     numbers, more rows than the header says), which the two-pass path reads and reports."""
     n_channels, n_joints = layout.n_channels, len(layout.orders)
-    if _c_frames is None or n_channels == 0:
+    # The outputs are sized by the header's count, so a header that claims more frames than
+    # the file can hold (a number takes two bytes) goes the two-pass way too.
+    if _c_frames is None or n_channels == 0 or frames > (len(raw) - data_start) // (2 * n_channels) + 1:
         return None
-    cap = min(frames, (len(raw) - data_start) // (2 * n_channels) + 1)   # a number takes 2 bytes
+    cap = frames
     hint, rot, trans = _output_block(cap, n_joints)
     rows = _c_frames(raw, data_start, cap, n_channels, n_joints, layout.rot_cols, layout.axes,
                      layout.pos_cols, np.ascontiguousarray(offsets, dtype=np.float64), hint, rot, trans)
@@ -408,7 +410,10 @@ def read_bvh(path: str | os.PathLike, *, use_c: bool | None = None) -> Motion:
     h = _parse_hierarchy(raw[:hstart], path)
     frames, dt, data_start = _parse_motion_header(raw, hend, path)
     sk = _skeleton(h)
-    hint, rot, trans = _motion_arrays(raw, data_start, frames, _Layout.of(h.channels), sk.offsets, path, use_c)
+    try:
+        hint, rot, trans = _motion_arrays(raw, data_start, frames, _Layout.of(h.channels), sk.offsets, path, use_c)
+    except MemoryError:
+        raise FormatError(path, f"{frames} frames of {sk.n_joints} joints do not fit in memory") from None
     if rot.shape[0] != frames:
         warnings.warn(f"{path}: the header says {frames} frames, the data has {rot.shape[0]}; "
                       f"reading {rot.shape[0]}", MocaptermWarning, stacklevel=2)
