@@ -16,7 +16,6 @@ import warnings
 
 from common import CORPUS, best_of, machine, ms, table
 
-import mocapterm
 from mocapterm import textnum
 from mocapterm.core import kinematics
 from mocapterm.formats import bvh

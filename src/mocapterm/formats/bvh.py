@@ -4,7 +4,8 @@ Reads any channel count and order per joint (0, 3, 6, positions on non-root join
 six rotation orders mixed in one file, names with ':', '.', '-' or spaces, CRLF and tabs.
 Tolerated, with a warning: a first joint introduced by JOINT instead of ROOT, a leaf
 "JOINT Site" with no channels (read as an End Site), a header frame count that disagrees
-with the data rows (the rows are read). The motion block is parsed by numpy in one call.
+with the data rows (the rows are read). The motion block goes from text to quaternions in
+one pass of the C accelerator (numpy calls without it): no Python loop over frames.
 
 A joint's position channels, where it has them, replace its OFFSET as its local
 translation (what Blender, pybvh and bvhio do).
@@ -27,13 +28,13 @@ from ..errors import FormatError, MocaptermWarning
 from ..info import ClipInfo
 from ..plugins import hookimpl
 from ..textnum import parse_floats
+from .base import FormatPlugin
 
 try:
     from .._speedups import bvh_frames as _c_frames
     from .._speedups import euler_channels as _c_euler
 except ImportError:  # not built: the numpy path
     _c_frames = _c_euler = None
-from .base import FormatPlugin
 
 _TOKEN = re.compile(rb"[{}]|[^\s{}]+")
 _MOTION = re.compile(rb"(?mi)^[ \t]*MOTION[ \t]*\r?$")
@@ -413,7 +414,8 @@ def read_bvh(path: str | os.PathLike, *, use_c: bool | None = None) -> Motion:
     try:
         hint, rot, trans = _motion_arrays(raw, data_start, frames, _Layout.of(h.channels), sk.offsets, path, use_c)
     except MemoryError:
-        raise FormatError(path, f"{frames} frames of {sk.n_joints} joints do not fit in memory") from None
+        raise FormatError(path, f"the motion ({frames} frames in the header, {sk.n_joints} joints) "
+                                "does not fit in memory") from None
     if rot.shape[0] != frames:
         warnings.warn(f"{path}: the header says {frames} frames, the data has {rot.shape[0]}; "
                       f"reading {rot.shape[0]}", MocaptermWarning, stacklevel=2)
