@@ -364,8 +364,9 @@ r0: PyBuffer_Release(&pb);
 #define ROUND_MAGIC 6755399441055744.0        /* 1.5 * 2^52: adding it rounds to an integer */
 
 /* sin and cos of x[i] for |x[i]| < 2^20 (callers send larger angles to libm): reduce to
- * |r| <= pi/4 by quadrants, then Taylor series to r^17 and r^16 (error < 1e-16). No
- * branches and no libm calls, so the compiler vectorizes the loop. */
+ * |r| <= pi/4 by quadrants, then Taylor series to r^17 and r^16 (truncation below 1e-18,
+ * rounding an ulp or two). No branches and no libm calls, so the compiler vectorizes the
+ * loop. NaN passes through as NaN (callers reject non-finite input before). */
 #if defined(__GNUC__) && __GNUC__ >= 12 && !defined(__clang__) && defined(__x86_64__) && defined(__GLIBC__)
 /* A second copy for CPUs with AVX2 and FMA, picked at load time (glibc's ifunc): four
  * lanes instead of SSE2's two, which takes 40% off the Euler pass on whole takes. */
