@@ -37,8 +37,11 @@ async def test_the_essential_keys_fit_80_columns(archive):
     async with app.run_test(size=(80, 24)) as pilot:
         for key, mode in (("1", "library"), ("2", "compression"), ("3", "transition"), ("4", "plugins")):
             await pilot.press(key)
-            await pilot.pause(0.2)
-            shown = footer_keys(app)
+            for _ in range(50):                 # a loaded machine lays the footer out late
+                await pilot.pause(0.1)
+                shown = footer_keys(app)
+                if app.current_mode == mode and ESSENTIAL[mode] <= set(shown):
+                    break
             assert ESSENTIAL[mode] <= set(shown), (mode, sorted(shown))
             palette = shown.get("Palette")      # docked on the right: over a key's trailing pad only
             assert palette is None or all(r.right - 1 <= palette.x for d, r in shown.items() if d != "Palette")
