@@ -2,8 +2,11 @@
 
 import os
 import random
+import subprocess
+import sys
 import time
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -353,6 +356,34 @@ def test_a_header_claiming_a_billion_frames_allocates_for_the_rows_there_are(tmp
     assert m.n_frames == 3
     block = m.rotations.base
     assert block is None or block.size <= 10 * 3 * 2     # 3 frames of 2 joints, not a billion
+
+
+NO_ACCELERATOR = """
+import sys
+sys.modules["mocapterm._speedups"] = None          # as if no C compiler had been there
+import numpy as np
+from mocapterm import textnum
+from mocapterm.core import kinematics
+from mocapterm.formats import bvh
+assert not textnum.ACCELERATED and bvh._c_frames is None and kinematics._c_fk is None
+m = bvh.read_bvh(sys.argv[1])
+np.save(sys.argv[2], np.concatenate([m.rotations.ravel(), m.translations.ravel(), m.world_positions().ravel()]))
+"""
+
+
+def test_without_the_c_extension_a_load_gives_the_same_motion(tmp_path):
+    """The import fallbacks themselves: a process where mocapterm._speedups cannot be
+    imported reads a corpus file to the same motion and world positions."""
+    path = CORPUS / "bvh" / "samba_dancing.bvh"
+    out = tmp_path / "numpy.npy"
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(Path(mocapterm.__file__).parents[1]),
+                                                                      os.environ.get("PYTHONPATH")]))}
+    done = subprocess.run([sys.executable, "-c", NO_ACCELERATOR, str(path), str(out)], env=env,
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    m = bvh.read_bvh(path)
+    ours = np.concatenate([m.rotations.ravel(), m.translations.ravel(), m.world_positions().ravel()])
+    np.testing.assert_allclose(np.load(out, allow_pickle=False), ours, rtol=0, atol=1e-9)
 
 
 def synthetic_bvh(frames: int) -> bytes:
