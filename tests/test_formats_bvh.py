@@ -2,8 +2,11 @@
 
 import os
 import random
+import subprocess
+import sys
 import time
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -262,6 +265,127 @@ def test_number_parsers_agree(tmp_path):
     assert np.array_equal(fast[0], np.array(text.split(), dtype=float))
 
 
+def _same_motion(a, b, huge_rows: int = 0):
+    assert a.channels == b.channels and a.n_frames == b.n_frames
+    assert np.array_equal(a.translations, b.translations)
+    assert np.array_equal(a.euler_hint, b.euler_hint)
+    assert np.allclose(a.rotations[huge_rows:], b.rotations[huge_rows:], rtol=0, atol=2e-15)
+    # numpy reduces angles of 10^7 degrees and more less exactly than the C pass
+    assert np.allclose(a.rotations[:huge_rows], b.rotations[:huge_rows], rtol=0, atol=1e-8)
+
+
+@pytest.mark.parametrize("name", ["94_01.bvh", "samba_dancing.bvh", "05_20-daz.bvh", "t-pose.bvh"])
+def test_accelerated_and_numpy_loads_agree(name):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", MocaptermWarning)
+        _same_motion(bvh.read_bvh(CORPUS / "bvh" / name), bvh.read_bvh(CORPUS / "bvh" / name, use_c=False))
+
+
+def test_accelerated_and_numpy_euler_agree_for_every_order_and_any_angle(tmp_path):
+    """All six orders, partial rotation channels, positions on a child, and angles far
+    outside one turn (the C pass reduces them itself; beyond 2^20 rad it calls libm)."""
+    orders = ["XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"]
+    text = "HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation\n"
+    for k, o in enumerate(orders):
+        text += f"JOINT j{k}\n{{\nOFFSET 1 2 3\nCHANNELS 3 " + " ".join(f"{a}rotation" for a in o) + "\n"
+    text += "JOINT p\n{\nOFFSET 4 5 6\nCHANNELS 3 Yposition Xrotation Zrotation\n}\n" + "}\n" * (len(orders) + 1)
+    rng = np.random.default_rng(3)
+    n_chan = 6 + 3 * len(orders) + 3
+    values = rng.uniform(-400, 400, (60, n_chan))
+    values[:5] *= 1e5                    # far outside one turn
+    values[5, 3:] = [1e9, -3e8, 2e6] + [720.0, -180.0, 90.0, 45.0] * 5 + [0.0]   # libm range, exact turns
+    rows = "\n".join(" ".join(f"{v:.9g}" for v in r) for r in values)
+    p = tmp_path / "orders.bvh"
+    p.write_text(text + f"MOTION\nFrames: {len(values)}\nFrame Time: 0.01\n{rows}\n")
+    a, b = bvh.read_bvh(p), bvh.read_bvh(p, use_c=False)
+    assert a.rotation_orders()[1:7] == orders
+    _same_motion(a, b, huge_rows=6)
+    assert np.allclose(a.translations[:, -1], np.stack([np.full(60, 4.0), values[:, -3], np.full(60, 6.0)], 1))
+
+
+BLOCK_HEAD = ("HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition Zposition Zrotation "
+              "Xrotation Yrotation\nJOINT c\n{\nOFFSET 0 1 0\nCHANNELS 2 Yrotation Xposition\nEnd Site\n"
+              "{\nOFFSET 0 1 0\n}\n}\n}\nMOTION\nFrames: 3\nFrame Time: 0.01\n")
+BLOCKS = {
+    "clean": "1 2 3 10 20 30 5 6\n4 5 6 40 50 60 7 8\n-1 -2 -3 -4 -5 -6 -7 -8\n",
+    "crlf, tabs, blank lines, no final newline": "1 2 3 10 20 30 5 6\r\n\r\n4\t5 6 40 50 60 7 8\n  \n-1 -2 -3 -4 -5 -6 -7 -8",
+    "fewer rows than the header": "1 2 3 10 20 30 5 6\n",
+    "more rows than the header": "1 2 3 10 20 30 5 6\n" * 5,
+    "a short line": "1 2 3 10 20 30 5 6\n4 5 6 40 50 60 7\n-1 -2 -3 -4 -5 -6 -7 -8\n",
+    "a long line": "1 2 3 10 20 30 5 6 9\n4 5 6 40 50 60 7 8\n-1 -2 -3 -4 -5 -6 -7 -8\n",
+    "a frame over two lines": "1 2 3 10\n20 30 5 6\n4 5 6 40 50 60 7 8\n-1 -2 -3 -4 -5 -6 -7 -8\n",
+    "not a number": "1 2 3 10 20 30 5 6\n4 5 6 4x0 50 60 7 8\n",
+    "nan": "1 2 3 10 20 30 5 6\n4 5 6 nan 50 60 7 8\n",
+    "overflow": "1 2 3 10 20 30 5 6\n4 5 6 1e999 50 60 7 8\n",
+    "a bad last token": "1 2 3 10 20 30 5 6\n4 5 6 40 50 60 7 8e",
+}
+
+
+@pytest.mark.parametrize("block", BLOCKS, ids=str)
+def test_single_pass_and_two_pass_reads_agree(block, tmp_path, monkeypatch):
+    """The single C pass (text to quaternions a line at a time) hands every block that is not
+    clean to the two-pass path, so both give the same motion, warning or error."""
+    p = tmp_path / "b.bvh"
+    p.write_text(BLOCK_HEAD + BLOCKS[block])
+
+    def outcome():
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                m = bvh.read_bvh(p)
+            except FormatError as exc:
+                return str(exc), None
+        return [str(w.message) for w in caught], m
+
+    single = outcome()
+    monkeypatch.setattr(bvh, "_c_frames", None)
+    two = outcome()
+    assert single[0] == two[0]
+    if single[1] is not None:
+        _same_motion(single[1], two[1])
+        assert np.array_equal(single[1].rotations, two[1].rotations)
+    if block == "clean":
+        assert single[1].n_frames == 3 and np.allclose(single[1].translations[:, 1, 0], [6, 8, -8])
+
+
+def test_a_header_claiming_a_billion_frames_allocates_for_the_rows_there_are(tmp_path):
+    p = tmp_path / "lie.bvh"
+    p.write_text(BLOCK_HEAD.replace("Frames: 3", "Frames: 1000000000") + BLOCKS["clean"])
+    with pytest.warns(MocaptermWarning, match="the header says 1000000000 frames, the data has 3"):
+        m = bvh.read_bvh(p)
+    assert m.n_frames == 3
+    block = m.rotations.base
+    assert block is None or block.size <= 10 * 3 * 2     # 3 frames of 2 joints, not a billion
+
+
+NO_ACCELERATOR = """
+import sys
+sys.modules["mocapterm._speedups"] = None          # as if no C compiler had been there
+import numpy as np
+from mocapterm import textnum
+from mocapterm.core import kinematics
+from mocapterm.formats import bvh
+assert not textnum.ACCELERATED and bvh._c_frames is None and kinematics._c_fk is None
+m = bvh.read_bvh(sys.argv[1])
+np.save(sys.argv[2], np.concatenate([m.rotations.ravel(), m.translations.ravel(), m.world_positions().ravel()]))
+"""
+
+
+def test_without_the_c_extension_a_load_gives_the_same_motion(tmp_path):
+    """The import fallbacks themselves: a process where mocapterm._speedups cannot be
+    imported reads a corpus file to the same motion and world positions."""
+    path = CORPUS / "bvh" / "samba_dancing.bvh"
+    out = tmp_path / "numpy.npy"
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(Path(mocapterm.__file__).parents[1]),
+                                                                      os.environ.get("PYTHONPATH")]))}
+    done = subprocess.run([sys.executable, "-c", NO_ACCELERATOR, str(path), str(out)], env=env,
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    m = bvh.read_bvh(path)
+    ours = np.concatenate([m.rotations.ravel(), m.translations.ravel(), m.world_positions().ravel()])
+    np.testing.assert_allclose(np.load(out, allow_pickle=False), ours, rtol=0, atol=1e-9)
+
+
 def synthetic_bvh(frames: int) -> bytes:
     header = ("HIERARCHY\nROOT h\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition Zposition "
               "Zrotation Xrotation Yrotation\nJOINT c\n{\nOFFSET 0 1 0\nCHANNELS 3 Zrotation "
@@ -276,6 +400,7 @@ def test_reader_and_writer_make_no_python_loop_over_frames(tmp_path):
         p.write_bytes(synthetic_bvh(n))
         return p
     assert_flat(make, bvh.read_bvh)
+    assert_flat(make, lambda p: bvh.read_bvh(p, use_c=False))   # the numpy fallback too
     motions = {n: bvh.read_bvh(make(n)) for n in (10, 2000)}
     assert_flat(lambda n: motions[n], lambda m: bvh.write_bvh(m, tmp_path / "w.bvh"), large=2000, slack=40)
 

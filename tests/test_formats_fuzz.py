@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from mocapterm import MocaptermError
+from mocapterm.errors import MocaptermWarning
 from mocapterm.io import format_named
 from mocapterm.testing import time_limit
 
@@ -23,7 +24,8 @@ TEXT_FILES = {
     "amc": ["asfamc/backflip.amc"],
 }
 BINARY_FILES = {"c3d": ["c3d/sample01__Eb015pi.c3d", "c3d/sample01__Eb015sr.c3d",
-                        "c3d/sample01__Eb015vr.c3d", "c3d/sample20__phasespace_sample.c3d"]}
+                        "c3d/sample01__Eb015vr.c3d", "c3d/sample20__phasespace_sample.c3d",
+                        "c3d/sample13__golfswing.c3d"]}
 NUMBER = re.compile(rb"-?\d+\.\d+|\b\d+\b")
 REPLACEMENTS = [b"1e999", b"-1e999", b"99999999999999999999999", b"nan", b"NaN", b"inf",
                 b"-", b"", b"1.2.3", b"0x10", b"\xff\xfe", b"1e-400", b"4294967296"]
@@ -88,20 +90,23 @@ def binary_mutations(raw: bytes, rng: np.random.Generator, n: int):
         yield bytes(b)
 
 
-def _read_all(fmt_name: str, blobs, tmp_path, suffix: str, extra=None) -> int:
+def _read_all(fmt_name: str, blobs, tmp_path, suffix: str, extra=None, noticed=False) -> int:
+    """Reads that failed with the project's error (with `noticed`, also those that warned)."""
     fmt = format_named(fmt_name)
     target = tmp_path / f"fuzz{suffix}"
     failures = 0
     for blob in blobs:
         target.write_bytes(blob)
-        with warnings.catch_warnings(), time_limit(SECONDS_PER_READ, "a fuzzed read"):
-            warnings.simplefilter("ignore")
+        with warnings.catch_warnings(record=True) as caught, time_limit(SECONDS_PER_READ, "a fuzzed read"):
+            warnings.simplefilter("always")
             try:
                 fmt.read(target, **(extra or {}))
                 fmt.read_info(target) if fmt_name != "amc" else None
             except MocaptermError as exc:
                 failures += 1
                 assert "\n" not in str(exc) and str(target) in str(exc)
+            else:
+                failures += noticed and any(issubclass(w.category, MocaptermWarning) for w in caught)
     return failures
 
 
@@ -122,8 +127,9 @@ def test_text_readers(corpus, tmp_path, fmt_name, rel):
 def test_c3d_reader(corpus, tmp_path, rel):
     raw = (corpus / rel).read_bytes()
     rng = np.random.default_rng(zlib.crc32(rel.encode()))
-    failures = _read_all("c3d", binary_mutations(raw, rng, 60), tmp_path, ".c3d")
-    assert failures > 5
+    # the reader tolerates much (a bad record keeps the header's points): a warning counts
+    noticed = _read_all("c3d", binary_mutations(raw, rng, 60), tmp_path, ".c3d", noticed=True)
+    assert noticed > 5
 
 
 def test_asf_mutations_through_the_amc(corpus, tmp_path):
@@ -141,3 +147,26 @@ def test_asf_mutations_through_the_amc(corpus, tmp_path):
                 fmt.read(amc, asf=asf)
             except MocaptermError as exc:
                 assert "\n" not in str(exc)
+
+
+@pytest.mark.parametrize("rel", ["c3d/sample01__Eb015pr.c3d", "c3d/sample01__Eb015vr.c3d"])
+def test_c3d_every_parameter_at_extremes(corpus, tmp_path, rel):
+    """Each parameter's first value set to NaN or a huge float, 0xFFFF or -32768 in turn
+    (the reader must bound what a parameter declares): only our errors."""
+    from mocapterm.formats.c3d_params import read_parameters
+    path = corpus / rel
+    raw = path.read_bytes()
+    with open(path, "rb") as f:
+        params = read_parameters(f, path, len(raw)).params.values()
+    floats = [b"\xff\xff\xff\x7f", b"\xff\xff\x7f\x7f"]
+    words = [b"\xff\xff", b"\x00\x80"]
+    blobs = []
+    for param in params:
+        if not param.data or param.type == -1:
+            continue
+        for value in (floats if param.type == 4 else words if param.type == 2 else [b"\xff", b"\x80"]):
+            b = bytearray(raw)
+            b[param.data_offset:param.data_offset + len(value)] = value
+            blobs.append(bytes(b))
+    assert len(blobs) > 20
+    _read_all("c3d", blobs, tmp_path, ".c3d")

@@ -98,6 +98,66 @@ def test_visit_passes_through_the_named_clips_in_order(built):
     assert order[1] in seen[first:]
 
 
+def test_transitions_near_a_cut_are_moved_onto_it():
+    """Two transitions out of clip 0 three frames apart: with nodes at least 9 frames long
+    the second would be dropped; rescored on the first's cut, it is kept there."""
+    t1 = G.Candidate(50, 20, 5.0, 9)
+    t2 = G.Candidate(53, 70, 6.0, 9)
+    found = [(0, 1, t1), (0, 1, t2)]
+    accepted, _ = G._cut_points(found, [200, 200], 9)
+    assert [t for *_, t in accepted] == [t1]
+    moved = []
+
+    def rescore(ca, cb, i, j):
+        moved.append((ca, cb, i, j))
+        return G.Candidate(i, j, 6.5, 9)
+    accepted, cuts = G._cut_points(found, [200, 200], 9, rescore)
+    assert moved == [(0, 1, 50, 70)] and [(t.frame_a, t.frame_b) for *_, t in accepted] == [(50, 20), (50, 70)]
+    assert cuts[0] == [0, 50, 200] and cuts[1] == [0, 29, 79, 200]
+    # A rescore that refuses (too costly) leaves the transition out.
+    accepted, _ = G._cut_points(found, [200, 200], 9, lambda *args: None)
+    assert [t for *_, t in accepted] == [t1]
+
+
+def test_a_bandai_graph_walk_visits_in_order_and_reports_every_seam():
+    """At 40 cm the four short Bandai clips join one graph (transitions that enter a clip
+    late and leave it early are snapped onto shared cuts), and a walk told to visit three
+    of them does so in order, with a seam report (jerk ratio, skating) for each transition."""
+    clips = [mocapterm.load(p) for p in BANDAI]
+    g = G.build_graph(clips, [str(p) for p in BANDAI], threshold_cm=40.0)
+    assert {n.clip for n in g.nodes} == set(range(len(BANDAI)))
+    order = ["bandai_walk_happy_001", "bandai_bow_musical_001", "bandai_walk-turn-left_masculine_001"]
+    _, report = G.walk_graph(g, 10.0, seed=2, visit=order, clips=clips)
+    seen = [c.rsplit(".", 1)[0] for c in report["clips"]]
+    at = 0
+    for name in order:
+        at = seen.index(name, at)
+    assert len(report["transitions"]) == len(seen) - 1
+    for seam in report["transitions"]:
+        assert seam["metrics"]["seam_jerk_ratio"] > 0 and "foot_skating_cm_s" in seam["metrics"]
+
+
+def test_max_jerk_keeps_only_transitions_a_window_makes_smooth():
+    from mocapterm.synthesis.judge import Judge
+    from mocapterm.synthesis.transition import trial_metrics
+    names = [p for p in BANDAI if "kick" in p.name or "bow" in p.name]
+    clips = [mocapterm.load(p) for p in names]
+    every = G.build_graph(clips, [str(p) for p in names], threshold_cm=20.0)
+    smooth = G.smooth_transitions(every.nodes, every.edges, clips, every.fps, 0.5)
+    kept = [e for e in smooth if e.transition]
+    assert 0 < len(kept) < sum(e.transition is not None for e in every.edges)
+    judge = Judge(clips, G.foot_joints(clips[0].skeleton))
+    for e in kept[:5]:     # a window inside the two nodes meets the bound
+        src, dst = every.nodes[e.src], every.nodes[e.dst]
+        ratios = []
+        for w in G.AUTO_WINDOWS_S:
+            t = G.resized(e.transition, w, every.fps, clips[src.clip].n_frames, clips[dst.clip].n_frames)
+            if G._inside(t, src.start, dst.end):
+                pair = judge.pair(src.clip, dst.clip)
+                ratios.append(trial_metrics(clips[src.clip], clips[dst.clip], t, "crossfade", pair)["seam_jerk_ratio"])
+        assert min(ratios) <= 0.5
+
+
 def test_walk_options_are_checked(built):
     g, _, _ = built
     with pytest.raises(SynthesisError, match="seconds"):
@@ -170,3 +230,22 @@ def test_fuzzed_graph_files_raise_only_format_errors(built, tmp_path):
             except MocaptermError as exc:            # pragma: no cover - must be a FormatError
                 pytest.fail(f"{type(exc).__name__}: {exc}")
             assert time.monotonic() - start < 10
+
+
+def test_transitions_between_clips_are_not_crowded_out_by_loops_within_one():
+    # A clip's many cheap self-transitions must not claim every cut point first: the four
+    # Bandai clips have transitions both ways under 40 cm, so all four must stay connected.
+    clips = [mocapterm.load(p) for p in BANDAI]
+    g = G.build_graph(clips, [str(p) for p in BANDAI], threshold_cm=40.0)
+    assert {n.clip for n in g.nodes} == set(range(len(BANDAI)))
+    crossing = {(g.nodes[e.src].clip, g.nodes[e.dst].clip) for e in g.edges
+                if e.transition and g.nodes[e.src].clip != g.nodes[e.dst].clip}
+    assert len(crossing) >= len(BANDAI)
+
+
+def test_walks_last_what_was_asked_whatever_windows_the_seams_get(built):
+    # Re-chosen (auto) windows move the seams; the walk must still end at the asked length.
+    g, _, clips = built
+    for seed in range(4):
+        motion, report = G.walk_graph(g, 8.0, seed=seed, clips=clips)
+        assert motion.n_frames == report["frames"] == round(8.0 * g.fps), seed

@@ -35,6 +35,29 @@ def test_matrix_equals_the_pair_by_pair_distance(salsa):
     assert np.abs(d32 - explicit).max() < 1e-5 * explicit.max()
 
 
+def test_exact_patches_equal_the_pair_by_pair_distance(salsa):
+    a, b = salsa
+    fa, fb = S.pair_features(a.slice(0, 400), b.slice(0, 400))
+    k, radius = 30, 3
+    ia, jb = np.array([10, 200, 350]), np.array([300, 5, 180])
+    patches = S.exact_patches(fa, fb, ia, jb, k, radius)
+    d = np.arange(-radius, radius + 1)
+    for c in range(len(ia)):
+        ii, jj = np.meshgrid(ia[c] + d, jb[c] + d, indexing="ij")
+        explicit = S.window_costs(fa, fb, ii.ravel(), jj.ravel(), np.arange(k))[0].reshape(ii.shape)
+        assert np.allclose(patches[c], explicit, rtol=1e-9, atol=1e-12)
+
+
+def test_refining_stays_put_in_a_valley_of_equal_costs(salsa):
+    """A clip against a copy of itself: every cell of the diagonal costs 0, and a refined
+    candidate stays where it is instead of walking along the valley."""
+    a = salsa[0].slice(0, 500)
+    fa, fb = S.pair_features(a, a.copy())
+    ia, jb = np.array([100, 250]), np.array([100, 250])
+    ri, rj = S._refine(fa, fb, ia, jb, 36, (0, 465), (0, 465), False)
+    assert ri.tolist() == [100, 250] and rj.tolist() == [100, 250]
+
+
 def test_a_rigidly_moved_copy_is_found_with_its_alignment(salsa):
     a = salsa[0].slice(0, 900)
     turn, shift = 0.7, (1.5, 0.0, -2.0)
@@ -128,7 +151,7 @@ def test_one_renamed_joint_is_named(salsa):
 
 
 def test_search_work_grows_by_blocks_not_by_frames(salsa, monkeypatch):
-    """Window sums run once per block of BLOCK_ROWS frames (two a block), and the exact
+    """Window sums run once per block of BLOCK_ROWS grid rows (two a block), and the exact
     pair-by-pair scoring only for a bounded number of candidates, whatever the length."""
     calls = {"sum": 0, "pairs": 0}
     real_sum, real_costs = S._window_sum, S.window_costs
@@ -146,6 +169,18 @@ def test_search_work_grows_by_blocks_not_by_frames(salsa, monkeypatch):
     for frames in (600, 2200):
         calls.update(sum=0, pairs=0)
         find_transitions(a.slice(0, frames), b.slice(0, frames), n=5, min_play_s=0.0)
-        blocks = -(-(frames - 35) // S.BLOCK_ROWS)
+        rows = len(range(0, frames - 35, S.grid_step(a.fps)))     # window starts on the grid
+        blocks = -(-rows // S.BLOCK_ROWS)
         assert calls["sum"] == 2 * blocks
         assert calls["pairs"] <= 16 * 9 * (2 * 5 + 8) + 2 * 5 + 8
+
+
+def test_the_coarse_grid_finds_the_full_rate_candidates(salsa, monkeypatch):
+    """At 120 fps the all-pairs grid takes every second window start; the refinement then
+    finds the same transitions as a search over every frame pair (costs within 0.05 cm)."""
+    a, b = salsa
+    assert S.grid_step(120.0) == 2 and S.grid_step(30.0) == 1 and S.grid_step(60.0) == 1
+    coarse = find_transitions(a, b, n=5)
+    monkeypatch.setattr(S, "COARSE_RATE_HZ", 1e9)
+    full = find_transitions(a, b, n=5)
+    assert np.allclose([c.cost for c in coarse], [c.cost for c in full], atol=0.05)

@@ -4,7 +4,8 @@ Reads any channel count and order per joint (0, 3, 6, positions on non-root join
 six rotation orders mixed in one file, names with ':', '.', '-' or spaces, CRLF and tabs.
 Tolerated, with a warning: a first joint introduced by JOINT instead of ROOT, a leaf
 "JOINT Site" with no channels (read as an End Site), a header frame count that disagrees
-with the data rows (the rows are read). The motion block is parsed by numpy in one call.
+with the data rows (the rows are read). The motion block goes from text to quaternions in
+one pass of the C accelerator (numpy calls without it): no Python loop over frames.
 
 A joint's position channels, where it has them, replace its OFFSET as its local
 translation (what Blender, pybvh and bvhio do).
@@ -28,6 +29,12 @@ from ..info import ClipInfo
 from ..plugins import hookimpl
 from ..textnum import parse_floats
 from .base import FormatPlugin
+
+try:
+    from .._speedups import bvh_frames as _c_frames
+    from .._speedups import euler_channels as _c_euler
+except ImportError:  # not built: the numpy path
+    _c_frames = _c_euler = None
 
 _TOKEN = re.compile(rb"[{}]|[^\s{}]+")
 _MOTION = re.compile(rb"(?mi)^[ \t]*MOTION[ \t]*\r?$")
@@ -257,9 +264,9 @@ def _skeleton(h: _Hierarchy, meta=None) -> Skeleton:
     return sk
 
 
-def _parse_values(raw: bytes, start: int, n_channels: int, path) -> np.ndarray:
+def _parse_values(raw: bytes, start: int, n_channels: int, path, use_c: bool | None = None) -> np.ndarray:
     """The motion block as a [frames, channels] array, in one vectorized parse."""
-    values, rows, cols, err = parse_floats(raw, start)
+    values, rows, cols, err = parse_floats(raw, start, use_c=use_c)
     line_of = lambda off: raw.count(b"\n", 0, off) + 1  # noqa: E731
     if err >= 0:
         tok = raw[err:err + 40].split()[0] if raw[err:err + 40].split() else b""
@@ -297,30 +304,98 @@ def _ragged(raw: bytes, start: int, n_channels: int, path) -> FormatError:
     return FormatError(path, f"expected {n_channels} values a frame", line=first_line)
 
 
-def _to_motion(h: _Hierarchy, values: np.ndarray, fps: float, name: str, meta: dict) -> Motion:
-    sk = _skeleton(h)
-    n_frames, n_joints = values.shape[0], sk.n_joints
-    trans = np.broadcast_to(sk.offsets, (n_frames, n_joints, 3)).copy()
-    orders, idx = [], []
-    col = 0
-    for j, chans in enumerate(h.channels):
-        cols = {c: col + k for k, c in enumerate(chans)}
-        col += len(chans)
-        for axis, c in enumerate(POSITION_CHANNELS):
-            if c in cols:
-                trans[:, j, axis] = values[:, cols[c]]
-        order = rotation_order(chans)
-        orders.append(order)
-        idx.append([cols.get(f"{a}rotation", -1) for a in order])   # -1: not animated
-    hint = _angles(values, idx)
+@dataclass
+class _Layout:
+    """Where each joint's channels sit in a frame's row of numbers."""
+    orders: list          # the joint's rotation order ("ZXY"), completed with unlisted axes
+    rot_cols: np.ndarray  # [J, 3] column of the k-th angle in that order, -1: not animated
+    pos_cols: np.ndarray  # [J, 3] column of Xposition, Yposition, Zposition, -1: the OFFSET
+    n_channels: int
+
+    @property
+    def axes(self) -> np.ndarray:
+        """[J, 3] each order as axis numbers (X 0, Y 1, Z 2), for the C accelerator."""
+        return np.array([["XYZ".index(a) for a in o] for o in self.orders], dtype=np.int64).reshape(-1, 3)
+
+    @classmethod
+    def of(cls, channels: list) -> "_Layout":
+        orders, rot, pos = [], [], []
+        col = 0
+        for chans in channels:
+            cols = {c: col + k for k, c in enumerate(chans)}
+            col += len(chans)
+            order = rotation_order(chans)
+            orders.append(order)
+            rot.append([cols.get(f"{a}rotation", -1) for a in order])
+            pos.append([cols.get(c, -1) for c in POSITION_CHANNELS])
+        as_array = lambda a: np.array(a, dtype=np.int64).reshape(-1, 3)  # noqa: E731
+        return cls(orders, as_array(rot), as_array(pos), col)
+
+
+def _motion_arrays(raw: bytes, data_start: int, frames: int, layout: _Layout, offsets: np.ndarray,
+                   path, use_c: bool | None):
+    """(hint, rotations, translations) of the motion block: the single C pass where it
+    applies, else the parse into [F, C] values and a conversion (C or numpy)."""
+    if use_c is not False:
+        arrays = _frames_c(raw, data_start, frames, layout, offsets)
+        if arrays is not None:
+            return arrays
+    values = _parse_values(raw, data_start, layout.n_channels, path, use_c)
+    convert = _channels_c if (_c_euler is not None and use_c is not False) else _channels_numpy
+    return convert(values, layout, offsets)
+
+
+def _output_block(n_frames: int, n_joints: int):
+    """hint [F, J, 3], rotations [F, J, 4], translations [F, J, 3] in one allocation: numpy
+    puts big arrays on huge pages, and on the project's VM the page faults of three fresh
+    arrays cost more than filling them."""
+    n = n_frames * n_joints
+    block = np.empty(10 * n)
+    return (block[:3 * n].reshape(n_frames, n_joints, 3), block[3 * n:7 * n].reshape(n_frames, n_joints, 4),
+            block[7 * n:].reshape(n_frames, n_joints, 3))
+
+
+def _frames_c(raw: bytes, data_start: int, frames: int, layout: _Layout, offsets: np.ndarray):
+    """The single pass (text to quaternions a line at a time), or None where it does not
+    apply: no accelerator, no channels, or a block that is not clean (ragged lines, bad
+    numbers, more rows than the header says), which the two-pass path reads and reports."""
+    n_channels, n_joints = layout.n_channels, len(layout.orders)
+    # The outputs are sized by the header's count, so a header that claims more frames than
+    # the file can hold (a number takes two bytes) goes the two-pass way too.
+    if _c_frames is None or n_channels == 0 or frames > (len(raw) - data_start) // (2 * n_channels) + 1:
+        return None
+    cap = frames
+    hint, rot, trans = _output_block(cap, n_joints)
+    rows = _c_frames(raw, data_start, cap, n_channels, n_joints, layout.rot_cols, layout.axes,
+                     layout.pos_cols, np.ascontiguousarray(offsets, dtype=np.float64), hint, rot, trans)
+    if rows < 0:
+        return None
+    return hint[:rows], rot[:rows], trans[:rows]
+
+
+def _channels_c(values: np.ndarray, layout: _Layout, offsets: np.ndarray):
+    """(hint, rotations, translations) of parsed values in one pass of the C accelerator."""
+    n_frames, n_joints = values.shape[0], len(layout.orders)
+    hint, rot, trans = _output_block(n_frames, n_joints)
+    _c_euler(n_frames, values.shape[1], n_joints, np.ascontiguousarray(values), layout.rot_cols,
+             layout.axes, layout.pos_cols, np.ascontiguousarray(offsets, dtype=np.float64), hint, rot, trans)
+    return hint, rot, trans
+
+
+def _channels_numpy(values: np.ndarray, layout: _Layout, offsets: np.ndarray):
+    """The same with numpy (no C accelerator): gathers and one from_euler call."""
+    n_frames = values.shape[0]
+    trans = np.broadcast_to(offsets, (n_frames,) + offsets.shape).copy()
+    animated = layout.pos_cols >= 0
+    trans[:, animated] = values[:, layout.pos_cols[animated]]
+    hint = _angles(values, layout.rot_cols)
+    orders = layout.orders
     rot = quat.from_euler(hint, orders[0] if len(set(orders)) == 1 else orders)
-    return Motion(sk, fps, rot, trans, channels=list(h.channels), name=name, meta=meta,
-                  euler_hint=hint)
+    return hint, rot, trans
 
 
-def _angles(values: np.ndarray, idx: list[list[int]]) -> np.ndarray:
+def _angles(values: np.ndarray, idx: np.ndarray) -> np.ndarray:
     """Rotation channels as radians [F, len(idx), 3]; a -1 column (axis not animated) is 0."""
-    idx = np.array(idx, dtype=np.intp)
     missing = idx < 0
     angles = values[:, np.where(missing, 0, idx)]
     np.deg2rad(angles, out=angles)
@@ -329,18 +404,23 @@ def _angles(values: np.ndarray, idx: list[list[int]]) -> np.ndarray:
     return angles
 
 
-def read_bvh(path: str | os.PathLike) -> Motion:
+def read_bvh(path: str | os.PathLike, *, use_c: bool | None = None) -> Motion:
+    """The file as a Motion; use_c=False keeps to numpy (what runs without the accelerator)."""
     raw = _read_bytes(path)
     hstart, hend = _split_motion(raw, path)
     h = _parse_hierarchy(raw[:hstart], path)
     frames, dt, data_start = _parse_motion_header(raw, hend, path)
-    n_channels = sum(len(c) for c in h.channels)
-    values = _parse_values(raw, data_start, n_channels, path)
-    if values.shape[0] != frames:
-        warnings.warn(f"{path}: the header says {frames} frames, the data has {values.shape[0]}; "
-                      f"reading {values.shape[0]}", MocaptermWarning, stacklevel=2)
-    meta = {"frame_time": dt}
-    return _to_motion(h, values, fps_of(dt), os.path.splitext(os.path.basename(path))[0], meta)
+    sk = _skeleton(h)
+    try:
+        hint, rot, trans = _motion_arrays(raw, data_start, frames, _Layout.of(h.channels), sk.offsets, path, use_c)
+    except MemoryError:
+        raise FormatError(path, f"the motion ({frames} frames in the header, {sk.n_joints} joints) "
+                                "does not fit in memory") from None
+    if rot.shape[0] != frames:
+        warnings.warn(f"{path}: the header says {frames} frames, the data has {rot.shape[0]}; "
+                      f"reading {rot.shape[0]}", MocaptermWarning, stacklevel=2)
+    return Motion(sk, fps_of(dt), rot, trans, channels=list(h.channels),
+                  name=os.path.splitext(os.path.basename(path))[0], meta={"frame_time": dt}, euler_hint=hint)
 
 
 def _read_bytes(path) -> bytes:

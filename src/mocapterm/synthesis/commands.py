@@ -14,6 +14,7 @@ from pathlib import Path
 
 import click
 
+from ..cli_read_options import read_option_flags
 from ..errors import UsageError
 from .options import parse_seconds, parse_window
 
@@ -21,10 +22,10 @@ _IN_FILE = click.Path(exists=True, dir_okay=False, path_type=Path)
 _OUT_FILE = click.Path(dir_okay=False, path_type=Path)
 
 
-def _load_motion(path: Path):
+def _load_motion(path: Path, read_options: dict | None = None):
     from .. import io
     from ..core.motion import Motion
-    data = io.load(path)
+    data = io.load(path, **(read_options or {}))
     if not isinstance(data, Motion):
         raise UsageError(f"{path}: holds markers; synthesis needs a skeleton motion")
     data.name = data.name or path.name
@@ -109,11 +110,12 @@ def _deliver(motion, output: Path, report: dict, seams: list[dict], title: str,
               help="Synthesizer: crossfade, inertialize, linear, cut, or a plugin's.")
 @click.option("--window", "window", default="auto", show_default=True, callback=lambda c, p, v: _window_option(v),
               help="Transition length (0.3s, 300ms) or auto (shortest smooth one).")
-@click.option("--decay", type=click.Choice(["quintic", "spring"]), help="Inertialization's offset decay.")
+@click.option("--decay", type=click.Choice(["quintic", "bollo", "spring"]), help="Inertialization's offset decay.")
 @click.option("--candidates", "n_candidates", default=5, show_default=True, type=click.IntRange(1, 100),
               help="How many candidate transitions to search for and report.")
-@click.option("--pick", default=1, show_default=True, type=click.IntRange(1, 100),
-              help="Which candidate to use (1 = the cheapest).")
+@click.option("--pick", type=click.IntRange(1, 100),
+              help="Which candidate to use (1 = the cheapest); default: with --window auto, the "
+                   "cheapest that some window makes smooth, else the cheapest.")
 @click.option("--min-play", default="0.5s", show_default=True,
               help="A plays at least this long before the transition, B after it.")
 @click.option("--no-cleanup", is_flag=True, help="Do not pin planted feet with IK.")
@@ -122,8 +124,9 @@ def _deliver(motion, output: Path, report: dict, seams: list[dict], title: str,
               help="Also write a PNG strip of frames across the seam (a foot's path traced).")
 @click.option("--report", "report_path", type=_OUT_FILE, help="Also write the JSON report here.")
 @click.option("--json", "as_json", is_flag=True, help="Print the JSON report on stdout.")
+@read_option_flags
 def transition(clip_a, clip_b, output, method, window, decay, n_candidates, pick, min_play,
-               no_cleanup, feet, preview_path, report_path, as_json):
+               no_cleanup, feet, preview_path, report_path, as_json, read_options):
     """Find the best transition from CLIP_A into CLIP_B and write the joined motion.
 
     The report compares the chosen method (feet cleaned up) with a naive cut and a plain
@@ -133,19 +136,25 @@ def transition(clip_a, clip_b, output, method, window, decay, n_candidates, pick
     from .search import DEFAULT_WINDOW_S, find_transitions
     from .transition import compare_methods
     options = _decay_options(method, decay)
-    a, b = _load_motion(clip_a), _load_motion(clip_b)
+    a, b = _load_motion(clip_a, read_options), _load_motion(clip_b, read_options)
     search_window = DEFAULT_WINDOW_S if window == "auto" else window
-    cands = find_transitions(a, b, n=max(n_candidates, pick), window_s=search_window,
+    cands = find_transitions(a, b, n=max(n_candidates, pick or 1), window_s=search_window,
                              min_play_s=parse_seconds(min_play, "--min-play"))
     if not cands:
         raise UsageError(f"no transition found from {clip_a.name} into {clip_b.name}: the clips are "
                          f"too short for the window and --min-play {min_play}")
-    if len(cands) < pick:
+    if pick is not None and len(cands) < pick:
         raise UsageError(f"found {len(cands)} candidate transitions, cannot pick number {pick}")
     foot_names = [f.strip() for f in feet.split(",")] if feet else None
-    motion, reports = compare_methods(a, b, cands[pick - 1], method, window_s=window,
+    offered = cands[:n_candidates] if pick is None else cands[pick - 1]
+    motion, reports = compare_methods(a, b, offered, method, window_s=window,
                                       cleanup=not no_cleanup, feet=foot_names, options=options)
-    fps, chosen = motion.fps, cands[pick - 1]
+    fps = motion.fps
+    if pick is None:
+        pick = 1 + reports[0].picked
+    for r in reports:
+        r.picked = pick - 1     # numbered among all the candidates listed
+    chosen = cands[pick - 1]
     seams = [r.to_json(fps) for r in reports]
     report = {"a": str(clip_a), "b": str(clip_b), "fps": fps,
               "frames": motion.n_frames, "duration_s": round(motion.n_frames / fps, 6),
@@ -201,8 +210,11 @@ def graph():
 @click.option("--window", default="0.3s", show_default=True, help="Transition window length.")
 @click.option("--per-pair", default=100, show_default=True, type=click.IntRange(1, 10000),
               help="Most transitions kept between two clips.")
+@click.option("--max-jerk", type=click.FloatRange(0, 1e6, min_open=True),
+              help="Keep only transitions whose seam some window makes this smooth (seam jerk "
+                   "ratio, e.g. 1.0; slower to build).")
 @click.option("--json", "as_json", is_flag=True, help="Print a summary as JSON.")
-def graph_build(paths, output, threshold, window, per_pair, as_json):
+def graph_build(paths, output, threshold, window, per_pair, max_jerk, as_json):
     """Build a motion graph from clips (directories are walked)."""
     from ..io import iter_motion_files
     from .graph import build_graph
@@ -213,7 +225,7 @@ def graph_build(paths, output, threshold, window, per_pair, as_json):
     with _progress("clip pairs", not as_json) as update:
         g = build_graph(clips, [str(p) for p in files], threshold_cm=threshold,
                         window_s=parse_seconds(window, "--window", allow_zero=False),
-                        per_pair=per_pair, progress=update)
+                        per_pair=per_pair, max_jerk_ratio=max_jerk, progress=update)
     g.save(output)
     summary = {"output": str(output), "clips": len(files), "nodes": len(g.nodes),
                "edges": len(g.edges), "transitions": sum(e.transition is not None for e in g.edges),
@@ -223,6 +235,10 @@ def graph_build(paths, output, threshold, window, per_pair, as_json):
     else:
         click.echo(f"{output}: {summary['nodes']} nodes, {summary['transitions']} transitions over "
                    f"{len(summary['clips_kept'])} of {len(files)} clips", err=True)
+        left_out = sorted({p.name for p in files} - set(summary["clips_kept"]))
+        if left_out:
+            click.echo(f"  left out (no way in and back out under {threshold:g} cm; a higher "
+                       f"--threshold joins them): {', '.join(left_out)}", err=True)
 
 
 @graph.command("walk")

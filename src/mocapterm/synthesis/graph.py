@@ -33,15 +33,18 @@ from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from ..core.motion import Motion
 from ..errors import FormatError
 from .contacts import foot_joints
 from .features import window_frames
 from .pairing import SynthesisError, clip_label, prepare_pair
-from .search import (DEFAULT_WINDOW_S, Candidate, candidate_from, pair_features, search_features)
+from .search import (DEFAULT_WINDOW_S, Candidate, candidate_from, pair_features, search_features,
+                     to_cm, window_costs)
 from .stitching import stitch
 from .judge import Judge
-from .transition import auto_windows, resized
+from .transition import AUTO_WINDOWS_S, auto_windows, choose_window, resized
 
 FORMAT = "mocapterm-motion-graph"
 VERSION = 1
@@ -207,24 +210,71 @@ def _parse_graph(data, base: Path) -> MotionGraph:
 
 # --- building --------------------------------------------------------------------------------
 
-def _cut_points(found, n_frames: list[int], min_node: int):
-    """Accept transitions best first while their exit and entry frames keep every node of
-    their clips at least min_node long; returns (accepted transitions, cuts per clip)."""
+def _cut_points(found, n_frames: list[int], min_node: int, rescore=None):
+    """Accept transitions (in rounds over clip pairs, best first) while their exit and entry frames keep every node of
+    their clips at least min_node long; returns (accepted transitions, cuts per clip).
+
+    A transition whose exit or entry falls too near a cut already made is moved onto that
+    cut, if `rescore(ca, cb, frame_a, frame_b)` (the moved transition, or None if it costs
+    more than the threshold) accepts it: nearby transitions then share their nodes'
+    boundaries instead of being dropped, which on short clips is what lets the walk leave
+    a clip after entering it (Motion Graphs' nodes, snapped together)."""
     cuts = [{0, n} for n in n_frames]
     accepted = []
-    for (ca, cb, t) in sorted(found, key=lambda f: f[2].cost):
-        exit_at, entry_at = t.frame_a, t.frame_b + t.window
 
-        def ok(clip, frame):
-            if not 0 < frame < n_frames[clip]:
-                return False        # a node must play before the exit and after the entry
-            return frame in cuts[clip] or all(abs(frame - c) >= min_node for c in cuts[clip])
-        if ok(ca, exit_at) and ok(cb, entry_at) and (ca != cb or abs(exit_at - entry_at) >= min_node
-                                                      or exit_at == entry_at):
-            cuts[ca].add(exit_at)
-            cuts[cb].add(entry_at)
+    def ok(clip, frame):
+        if not 0 < frame < n_frames[clip]:
+            return False        # a node must play before the exit and after the entry
+        return frame in cuts[clip] or all(abs(frame - c) >= min_node for c in cuts[clip])
+
+    def fits(ca, cb, t):
+        exit_at, entry_at = t.frame_a, t.frame_b + t.window
+        return ok(ca, exit_at) and ok(cb, entry_at) and (ca != cb or abs(exit_at - entry_at) >= min_node
+                                                          or exit_at == entry_at)
+
+    def snapped(clip, frame):
+        near = min(cuts[clip], key=lambda c: (abs(c - frame), c))
+        return near if abs(near - frame) < min_node else frame
+
+    for (ca, cb, t) in _round_robin(found):
+        if not fits(ca, cb, t) and rescore is not None:
+            exit_at, entry_at = snapped(ca, t.frame_a), snapped(cb, t.frame_b + t.window)
+            if (exit_at, entry_at) != (t.frame_a, t.frame_b + t.window):
+                t = rescore(ca, cb, exit_at, entry_at - t.window) or t
+        if fits(ca, cb, t):
+            cuts[ca].add(t.frame_a)
+            cuts[cb].add(t.frame_b + t.window)
             accepted.append((ca, cb, t))
     return accepted, [sorted(c) for c in cuts]
+
+
+def _round_robin(found):
+    """Transitions in rounds: the best of every ordered pair of clips, then every pair's
+    second best, and so on. Taking them by cost alone lets a clip's many cheap transitions
+    into itself claim every cut point first and leave no room for the ones between clips."""
+    ranked, per_pair = [], {}
+    for f in sorted(found, key=lambda f: f[2].cost):
+        rank = per_pair[f[:2]] = per_pair.get(f[:2], -1) + 1
+        ranked.append((rank, f[2].cost, f))
+    return [f for *_, f in sorted(ranked, key=lambda r: r[:2])]
+
+
+def _rescorer(clips, feats, k: int, threshold_cm: float):
+    """rescore(ca, cb, i, j) for _cut_points: the transition from clip ca's window at i into
+    clip cb's at j with its exact cost and alignment, or None if it is outside the clips,
+    too near the diagonal of a clip against itself, or costs more than the threshold."""
+    def rescore(ca, cb, i, j):
+        if i < 0 or j < 0 or i + k > clips[ca].n_frames or j + k > clips[cb].n_frames:
+            return None
+        if ca == cb and abs(i - j) < k:
+            return None
+        d, turn, shift = window_costs(feats[ca], feats[cb], [i], [j], np.arange(k))
+        cost = float(to_cm(d)[0])
+        if cost > threshold_cm:
+            return None
+        return candidate_from(feats[ca], feats[cb], clips[ca], i, j, cost, float(turn[0]),
+                              complex(shift[0]), k)
+    return rescore
 
 
 def largest_scc(n: int, edges: list[tuple[int, int]]) -> set[int]:
@@ -269,11 +319,43 @@ def largest_scc(n: int, edges: list[tuple[int, int]]) -> set[int]:
     return best
 
 
+def smooth_transitions(nodes: list[Node], edges: list[Edge], clips: list[Motion], fps: float,
+                       max_ratio: float, method: str = "crossfade") -> list[Edge]:
+    """The edges less the transitions that no window fitting their two nodes makes smooth:
+    the seam jerk ratio of the best window (transition.choose_window, feet pinned, among
+    the windows that stay inside the node left and the node entered, as a walk's rendering
+    chooses them) must be at most `max_ratio`."""
+    judge = Judge(clips, foot_joints(clips[0].skeleton))
+    kept = []
+    for e in edges:
+        t = e.transition
+        if t is None:
+            kept.append(e)
+            continue
+        src, dst = nodes[e.src], nodes[e.dst]
+        a, b = clips[src.clip], clips[dst.clip]
+        fitting = [w for w in AUTO_WINDOWS_S
+                   if _inside(resized(t, w, fps, a.n_frames, b.n_frames), src.start, dst.end)]
+        if not fitting:
+            continue
+        pair = judge.pair(src.clip, dst.clip)
+        _, tried = choose_window(a, b, t, method, pair, choices=fitting)
+        if min(r for _, r in tried) <= max_ratio:
+            kept.append(e)
+    return kept
+
+
+def _inside(t: Candidate, entry: int, leave: int) -> bool:
+    return t.frame_a >= entry and t.frame_b + t.window <= leave
+
+
 def build_graph(clips: list[Motion], paths: list[str], *, threshold_cm: float = DEFAULT_THRESHOLD_CM,
                 window_s: float = DEFAULT_WINDOW_S, per_pair: int = DEFAULT_PER_PAIR,
-                progress=None) -> MotionGraph:
+                max_jerk_ratio: float | None = None, progress=None) -> MotionGraph:
     """The motion graph of clips (all on one skeleton; converted to the first's rate and
-    unit). `progress(done, total)` is called after each pair of clips."""
+    unit). With `max_jerk_ratio`, only transitions whose seam some window makes at least
+    that smooth are kept (smooth_transitions). `progress(done, total)` is called after
+    each pair of clips."""
     if not clips:
         raise SynthesisError("no clips to build a graph from")
     clips = [clips[0]] + [prepare_pair(clips[0], c)[1] for c in clips[1:]]
@@ -289,7 +371,8 @@ def build_graph(clips: list[Motion], paths: list[str], *, threshold_cm: float = 
             done += 1
             if progress:
                 progress(done, total)
-    accepted, cuts = _cut_points(found, [c.n_frames for c in clips], k)
+    accepted, cuts = _cut_points(found, [c.n_frames for c in clips], k,
+                                 _rescorer(clips, feats, k, threshold_cm))
     nodes, where = [], {}
     for clip, points in enumerate(cuts):
         for s, e in zip(points, points[1:]):
@@ -299,6 +382,8 @@ def build_graph(clips: list[Motion], paths: list[str], *, threshold_cm: float = 
     ends = {(n.clip, n.end): i for i, n in enumerate(nodes)}
     for ca, cb, t in accepted:
         edges.append(Edge(ends[(ca, t.frame_a)], where[(cb, t.frame_b + t.window)], t))
+    if max_jerk_ratio is not None:
+        edges = smooth_transitions(nodes, edges, clips, fps, max_jerk_ratio)
     keep = largest_scc(len(nodes), [(e.src, e.dst) for e in edges])
     if len(keep) < 2:
         raise SynthesisError(f"no cycle of transitions under {threshold_cm:g} cm: raise --threshold "
@@ -400,17 +485,22 @@ def walk_graph(graph: MotionGraph, seconds: float, *, seed: int | None = None,
             sequence.append(graph.nodes[edge.dst].clip)
     seq_clips = [clips[c] for c in sequence]
     first = graph.nodes[start].start
-    last_node = graph.nodes[graph.edges[walk[-1]].dst] if walk else graph.nodes[start]
-    entry = transitions[-1].frame_b + transitions[-1].window if transitions else first
-    consumed = _frames_before_last(graph, start, walk)
-    stop = min(last_node.end, entry + max(0, int(math.ceil(seconds * graph.fps)) - consumed))
-    stop = max(stop, entry)
+    last_end = (graph.nodes[graph.edges[walk[-1]].dst] if walk else graph.nodes[start]).end
+    wanted = int(math.ceil(seconds * graph.fps))
+    stop = _stop_frame(transitions, first, last_end, wanted)
     judge = Judge(seq_clips, foot_joints(seq_clips[0].skeleton))
     if window == "auto" and transitions:
-        transitions = auto_windows(seq_clips, transitions, first, stop, method, judge)
+        transitions = auto_windows(seq_clips, transitions, first, stop, method, judge, cleanup=cleanup)
     elif window not in (None, "auto"):
         transitions = [resized(t, window, graph.fps, seq_clips[n].n_frames, seq_clips[n + 1].n_frames)
                        for n, t in enumerate(transitions)]
+    # New windows move the seams: if the walk now reaches its length before the last
+    # transitions, drop them and play on in the clip it is in.
+    while transitions and _last_segment(transitions, first)[0] >= wanted:
+        transitions, seq_clips, sequence = transitions[:-1], seq_clips[:-1], sequence[:-1]
+        last_end = seq_clips[-1].n_frames
+    stop = _stop_frame(transitions, first, last_end, wanted)
+    judge = Judge(seq_clips, foot_joints(seq_clips[0].skeleton))
     stitched = stitch(seq_clips, transitions, first, stop, method)
     motion, seams = judge.finish(stitched, transitions, method, cleanup=cleanup)
     report = {"graph_nodes": len(graph.nodes), "start_node": start, "edges": walk,
@@ -420,15 +510,20 @@ def walk_graph(graph: MotionGraph, seconds: float, *, seed: int | None = None,
     return motion, report
 
 
-def _frames_before_last(graph: MotionGraph, start: int, walk: list[int]) -> int:
-    """Output frames produced before the last clip's segment starts."""
-    total, seg_start = 0, graph.nodes[start].start
-    for e in walk:
-        edge = graph.edges[e]
-        if edge.transition is not None:
-            total += (edge.transition.frame_a - seg_start) + edge.transition.window
-            seg_start = edge.transition.frame_b + edge.transition.window
-    return total
+def _last_segment(transitions: list[Candidate], first: int) -> tuple[int, int]:
+    """(output frames before the last clip's segment, the frame that segment starts at)."""
+    before_last, seg_start = 0, first
+    for t in transitions:
+        before_last += (t.frame_a - seg_start) + t.window
+        seg_start = t.frame_b + t.window
+    return before_last, seg_start
+
+
+def _stop_frame(transitions: list[Candidate], first: int, last_end: int, wanted: int) -> int:
+    """Frame of the last clip where the walk ends so that it lasts `wanted` frames (or the end
+    of its last node, if that comes first)."""
+    before_last, seg_start = _last_segment(transitions, first)
+    return max(seg_start, min(last_end, seg_start + max(0, wanted - before_last)))
 
 
 def _load_graph_clips(graph: MotionGraph, loader=None) -> list[Motion]:
