@@ -49,7 +49,7 @@ def speed_rows(paths):
         for name in CODECS:
             codec = get_codec(name)
             p = codec.resolve({})
-            enc_t = best_of(lambda: codec.encode(m, p), repeat=1 if name == "vbr" else 3)
+            enc_t = best_of(lambda: codec.encode(m, p), repeat=3)
             enc = codec.encode(m, p)
             whole = best_of(lambda: codec.decode(header, p, enc), repeat=5)
             mid = len(enc.chunks) // 2

@@ -7,7 +7,8 @@ How (modules beside this one):
   cell are stored once (constant) or not at all (default: identity).
 - ``vbr_search``: the step of every track is chosen by measuring the decoded motion's
   object-space error down the hierarchy: coarse where a joint moves little, fine where it
-  carries a long chain.
+  carries a long chain (each trial measured on the changed joint's subtree alone:
+  ``vbr_probe``).
 - ``vbr_stream``: within each chunk of frames the grid indices are predicted (order 0, 1 or 2,
   the cheapest per track) and the residuals Rice-coded with the best parameter per
   component: an entropy coder that packs and unpacks with numpy alone.

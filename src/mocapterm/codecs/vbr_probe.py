@@ -10,6 +10,9 @@ a trial measures the subtree alone:
   shifts the cached vertices of the subtree by that one per-frame rigid motion: no FK.
 - a scale of j changes the subtree's shape: FK from j's parent (its cached world transform
   stands in as the root) down the subtree.
+Frames need no measuring where the vertex's current error plus a bound on how far the rigid
+move can carry it (shift + 2 sin(angle / 2) x its distance from j) stays under the limit:
+most frames of a large subtree, where most trials are refused.
 Kept changes update the cached vertices and world transforms; ``refresh`` recomputes them
 from scratch (the search calls it between passes, so rounding does not accumulate).
 
