@@ -18,3 +18,25 @@ def test_chunk_bits_equal_the_plans_bits(frames, chunk):
         noise = rng.laplace(0, scale, (frames, 3)).astype(np.int64)
         for n in (walk, noise):
             assert list(chunk_bits(n, chunks)) == [plan(n[a:b]).bits for a, b in chunks]
+
+
+def test_version_1_streams_still_decode_and_unknown_versions_are_named(corpus):
+    import mocapterm
+    from mocapterm.codecs import ClipHeader, get_codec
+    from mocapterm.codecs.base import Encoded
+    from mocapterm.codecs.vbr import _write_clip
+    from mocapterm.errors import CodecError
+    m = mocapterm.load(corpus / "acl" / "13_07.acl.sjson").slice(0, 100)
+    codec = get_codec("vbr")
+    p = codec.resolve({})
+    old, new = codec.encode(m, p, version=1), codec.encode(m, p)
+    assert new.payload_bytes < old.payload_bytes
+    header = ClipHeader.of(m)
+    a, b = codec.decode(header, p, old), codec.decode(header, p, new)
+    assert np.array_equal(a.rotations, b.rotations) and np.array_equal(a.translations, b.translations)
+    from mocapterm.codecs.vbr_tracks import tracks_of
+    tracks = tracks_of(m)
+    future = Encoded(_write_clip(tracks, [t.quantize(255) for t in tracks], False, version=3),
+                     new.chunks, new.chunk_frames)
+    with pytest.raises(CodecError, match="version 3"):
+        codec.decode(header, p, future)

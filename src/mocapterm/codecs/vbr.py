@@ -34,7 +34,8 @@ from .vbr_stream import plan, read_chunk, write_chunk
 from .vbr_tracks import (ANIMATED, CONSTANT, DEFAULT, REF_BITS, ROTATION, SCALE, TRANSLATION,
                          rebuild_animated, rebuild_constant, step_of, tracks_of)
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2            # 2: Rice parameters as steps (vbr_stream); 1 still read
+READABLE_VERSIONS = (1, 2)
 
 
 class VBRCodec(Codec):
@@ -53,7 +54,8 @@ class VBRCodec(Codec):
         return f"object-space error <= {params['max_error']:g} cm"
 
     # --- encoding ---------------------------------------------------------------------------
-    def encode(self, motion, params: dict) -> Encoded:
+    def encode(self, motion, params: dict, version: int = FORMAT_VERSION) -> Encoded:
+        """``version``: the stream version to write (an older one only to test readers)."""
         params = self.resolve(params)
         shell = shell_distances(motion.skeleton, params["shell_distance"] or None)
         chunks = split_frames(motion.n_frames, params["chunk_frames"])
@@ -64,8 +66,8 @@ class VBRCodec(Codec):
             chosen = search.run(leverage(motion, shell))
             indices, offsets = ChunkRefiner(search, chosen).run()
             for c, (a, b) in enumerate(chunks):
-                out.append(write_chunk([plan(n[a:b]) for n in indices], offsets[c]))
-        codec_data = _write_clip(tracks, chosen, motion.scales is not None)
+                out.append(write_chunk([plan(n[a:b]) for n in indices], offsets[c], version))
+        codec_data = _write_clip(tracks, chosen, motion.scales is not None, version)
         return Encoded(codec_data, out, [b - a for a, b in chunks])
 
     # --- decoding ---------------------------------------------------------------------------
@@ -83,7 +85,7 @@ class VBRCodec(Codec):
         anim = clip["animated"]
         at = 0
         for first, count, data in chunks:
-            offsets, idx = read_chunk(data, len(anim), count)
+            offsets, idx = read_chunk(data, len(anim), count, clip["version"])
             _fill_animated(arrays, anim, offsets, idx, slice(at, at + count))
             at += count
         return check_frames((rot, trans, scales), n, j, "vbr chunk")
@@ -104,9 +106,9 @@ def _fill_animated(arrays, anim, offsets, idx, rows):
 
 # --- clip data: kinds, steps, constants, references -----------------------------------------
 
-def _write_clip(tracks, chosen, has_scales: bool) -> bytes:
+def _write_clip(tracks, chosen, has_scales: bool, version: int = FORMAT_VERSION) -> bytes:
     w = BitWriter()
-    w.fixed([FORMAT_VERSION, int(has_scales)], [8, 1])
+    w.fixed([version, int(has_scales)], [8, 1])
     w.fixed([q.kind for q in chosen], 2)
     w.fixed([q.code for q in chosen if q.kind != DEFAULT], 8)
     consts = [zigzag(q.constant) for q in chosen if q.kind == CONSTANT]
@@ -123,8 +125,9 @@ def _write_clip(tracks, chosen, has_scales: bool) -> bytes:
 def _read_clip(data: bytes, n_joints: int) -> dict:
     r = BitReader(data)
     version, has_scales = (int(v) for v in r.fixed(2, [8, 1]))
-    if version != FORMAT_VERSION:
-        raise CodecError(f"vbr data version {version}, this build reads {FORMAT_VERSION}")
+    if version not in READABLE_VERSIONS:
+        raise CodecError(f"vbr data version {version}, this build reads versions "
+                         f"{', '.join(map(str, READABLE_VERSIONS))}")
     n_tracks = n_joints * (3 if has_scales else 2)
     kinds = r.fixed(n_tracks, 2).astype(np.int64)
     if np.any(kinds > ANIMATED):
@@ -141,6 +144,7 @@ def _read_clip(data: bytes, n_joints: int) -> dict:
     refs = unzigzag(r.fixed(3 * len(anim_rot), REF_BITS)).reshape(-1, 3)
     ref_of = dict(zip(anim_rot, refs))
     return {
+        "version": version,
         "has_scales": bool(has_scales),
         "constants": [(kind_of(i), i % n_joints, int(codes[i]), v) for i, v in zip(const_ids, const_values)],
         "animated": [(kind_of(i), i % n_joints, int(codes[i]), ref_of.get(i)) for i in anim_ids],

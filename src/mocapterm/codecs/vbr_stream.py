@@ -7,9 +7,11 @@ difference...) are written with a per-component bit width, the rest are zigzagge
 Rice-coded with the per-component parameter that codes them in the fewest bits. Decoding
 is o cumulative sums, done for all tracks of an order at once.
 
-Layout of a chunk, all tracks at once in each field: the chunk's grid offset of each track
-(4 bits: its step is the clip step times 2^(offset / 8)), orders (2 bits), Rice k (5 bits)
-and head width (6 bits) of each component, the heads, then the Rice codes.
+Layout of a chunk (stream version 2), all tracks at once in each field: the chunk's grid
+offset of each track (4 bits: its step is the clip step times 2^(offset / 8)), orders (2
+bits), the first component's Rice k (5 bits), the other two as zigzagged steps from the
+one before (unary: the three are usually alike), the head width (6 bits) of each
+component, the heads, then the Rice codes. Version 1 stored every k in 5 bits.
 """
 
 from __future__ import annotations
@@ -50,13 +52,20 @@ def plan(n: np.ndarray) -> Plan:
         e = _differences(n, order)
         heads, rest = zigzag(e[:order]), zigzag(e[order:])
         widths = np.array([bit_width(heads[:, c]) for c in range(3)], np.int64)
-        ks, bits = np.zeros(3, np.int64), _ORDER_BITS + 3 * (_K_BITS + _WIDTH_BITS) + order * int(widths.sum())
+        ks, bits = np.zeros(3, np.int64), _ORDER_BITS + _K_BITS + 3 * _WIDTH_BITS + order * int(widths.sum())
         for c in range(3):
             ks[c], cost = rice_cost(rest[:, c], MAX_K)
             bits += cost
+        bits += int(_k_step_bits(ks))
         if best is None or bits < best.bits:
             best = Plan(order, ks, widths, heads, rest, bits)
     return best
+
+
+def _k_step_bits(ks: np.ndarray) -> np.ndarray:
+    """Bits of the second and third components' Rice parameters, coded as the zigzagged
+    step from the one before in unary: [..., 3] -> [...]."""
+    return (zigzag(np.diff(ks, axis=-1)).astype(np.int64) + 1).sum(axis=-1)
 
 
 def chunk_bits(n: np.ndarray, chunks: list[tuple[int, int]]) -> np.ndarray:
@@ -81,8 +90,9 @@ def chunk_bits(n: np.ndarray, chunks: list[tuple[int, int]]) -> np.ndarray:
         z = np.where((np.arange(width)[None] < lengths[:, None])[None, :, None, :], z, np.uint64(0))
     orders = np.arange(3)[:, None]
     counts = lengths[None] - orders                                    # [order, C]
-    bits = (_ORDER_BITS + 3 * (_K_BITS + _WIDTH_BITS) + heads.sum(axis=2)
-            + _rice_bits(z, np.maximum(counts, 1)).sum(axis=2))
+    rice, ks = _rice_bits(z, np.maximum(counts, 1))
+    bits = (_ORDER_BITS + _K_BITS + 3 * _WIDTH_BITS + heads.sum(axis=2) + rice.sum(axis=2)
+            + _k_step_bits(ks))
     bits = np.where((orders > 0) & (counts <= 0), np.iinfo(np.int64).max, bits)
     return bits.min(axis=0)
 
@@ -94,7 +104,8 @@ def _bit_lengths(z: np.ndarray) -> np.ndarray:
 
 def _rice_bits(z: np.ndarray, counts: np.ndarray) -> np.ndarray:
     """Fewest Rice bits of each series z [..., L] of ``counts`` [...] values (zeros past
-    them) -> [...], k in 0..MAX_K.
+    them) and the k that gives them (the first such, as ``rice_cost``): [...] each, k in
+    0..MAX_K.
 
     The cost n (k + 1) + sum(z >> k) is convex in k, so it is evaluated on a window of
     five k around log2 of the mean; a minimum on the window's edge (not the range's) is
@@ -110,8 +121,10 @@ def _rice_bits(z: np.ndarray, counts: np.ndarray) -> np.ndarray:
     best = cost.min(axis=0)
     if unproven.any():
         every = np.broadcast_to(np.arange(MAX_K + 1).reshape((-1,) + (1,) * lo.ndim), (MAX_K + 1,) + lo.shape)
-        best = np.where(unproven, _rice_costs(z, every, counts).min(axis=0), best)
-    return best
+        full = _rice_costs(z, every, counts)
+        best = np.where(unproven, full.min(axis=0), best)
+        k = np.where(unproven, full.argmin(axis=0), k)
+    return best, k
 
 
 def _rice_costs(z: np.ndarray, ks: np.ndarray, counts: np.ndarray) -> np.ndarray:
@@ -120,13 +133,19 @@ def _rice_costs(z: np.ndarray, ks: np.ndarray, counts: np.ndarray) -> np.ndarray
     return counts * (ks + 1) + shifted
 
 
-def write_chunk(plans: list[Plan], offsets) -> bytes:
+def write_chunk(plans: list[Plan], offsets, version: int = 2) -> bytes:
+    """A chunk in the layout of stream ``version`` (the current one, or 1 to test readers)."""
     w = BitWriter()
     if not plans:
         return w.getvalue()
     w.fixed(offsets, OFFSET_BITS)
     w.fixed([p.order for p in plans], _ORDER_BITS)
-    w.fixed(np.concatenate([p.ks for p in plans]), _K_BITS)
+    ks = np.array([p.ks for p in plans], np.int64)                     # [tracks, 3]
+    if version == 1:
+        w.fixed(ks.ravel(), _K_BITS)
+    else:
+        w.fixed(ks[:, 0], _K_BITS)
+        w.rice(zigzag(np.diff(ks, axis=1).ravel()), 0)
     w.fixed(np.concatenate([p.widths for p in plans]), _WIDTH_BITS)
     heads = [p.heads.T.ravel() for p in plans]                          # component-major
     head_w = [np.repeat(p.widths, p.order) for p in plans]
@@ -137,8 +156,9 @@ def write_chunk(plans: list[Plan], offsets) -> bytes:
     return w.getvalue()
 
 
-def read_chunk(data: bytes, n_tracks: int, length: int) -> tuple[np.ndarray, np.ndarray]:
-    """Grid offsets [n_tracks] and grid indices [n_tracks, length, 3] of a chunk's animated tracks."""
+def read_chunk(data: bytes, n_tracks: int, length: int, version: int = 2) -> tuple[np.ndarray, np.ndarray]:
+    """Grid offsets [n_tracks] and grid indices [n_tracks, length, 3] of a chunk's animated
+    tracks (stream version 1: the three Rice parameters in 5 bits each)."""
     out = np.zeros((n_tracks, length, 3), np.int64)
     if n_tracks == 0 or length == 0:
         return np.zeros(n_tracks, np.int64), out
@@ -147,7 +167,7 @@ def read_chunk(data: bytes, n_tracks: int, length: int) -> tuple[np.ndarray, np.
     orders = r.fixed(n_tracks, _ORDER_BITS).astype(np.int64)
     if orders.max() > ORDERS[-1] or np.any((orders > 0) & (orders >= length)):
         raise CodecError("bad prediction order in a chunk")
-    ks = r.fixed(3 * n_tracks, _K_BITS).astype(np.int64).reshape(n_tracks, 3)
+    ks = _read_ks(r, n_tracks, version)
     widths = r.fixed(3 * n_tracks, _WIDTH_BITS).astype(np.int64).reshape(n_tracks, 3)
     heads = unzigzag(r.fixed(int(3 * orders.sum()),
                              np.concatenate([np.repeat(widths[t], orders[t]) for t in range(n_tracks)])))
@@ -163,6 +183,17 @@ def read_chunk(data: bytes, n_tracks: int, length: int) -> tuple[np.ndarray, np.
                 e = np.cumsum(e, axis=1)
             out[sel] = e
     return offsets, out
+
+
+def _read_ks(r: BitReader, n_tracks: int, version: int) -> np.ndarray:
+    if version == 1:
+        return r.fixed(3 * n_tracks, _K_BITS).astype(np.int64).reshape(n_tracks, 3)
+    first = r.fixed(n_tracks, _K_BITS).astype(np.int64)
+    steps = unzigzag(r.rice(2 * n_tracks, 0)).reshape(n_tracks, 2)
+    ks = np.cumsum(np.concatenate([first[:, None], steps], axis=1), axis=1)
+    if ks.min() < 0 or ks.max() > MAX_K:
+        raise CodecError("bad Rice parameter in a chunk")
+    return ks
 
 
 def _scatter(out: np.ndarray, orders: np.ndarray, heads: np.ndarray, rest: np.ndarray, length: int):
