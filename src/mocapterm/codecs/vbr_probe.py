@@ -29,6 +29,9 @@ from . import metrics
 from .vbr_tracks import ROTATION, SCALE, TRANSLATION
 
 
+_FIRST = 8                                    # frames a trial measures before the rest
+
+
 def _axes(q: np.ndarray) -> np.ndarray:
     """Columns of the rotation matrices of unit quaternions [..., 4]: [..., 3 (axis), 3 (xyz)]
     (so a row vector v times it is the rotated v)."""
@@ -176,9 +179,9 @@ class Probe:
         return kept
 
     def _trial(self, kind: int, joint: int, values: np.ndarray, frames):
-        """Error [F] of the subtree with the track changed on ``frames`` (0 elsewhere, and
-        where it is proven within the bound), and a function that keeps the change on
-        some frames."""
+        """Error [F] of the subtree with the track changed on ``frames`` (0 elsewhere, where
+        it is proven within the bound, and, for all frames at once, past a first frame
+        over the bound), and a function that keeps the change on some frames."""
         if kind == SCALE:
             return self._fk_trial(kind, joint, values)
         return self._rigid_trial(kind, joint, values, frames)
@@ -201,12 +204,20 @@ class Probe:
         now = self.errors[:, sub].max(axis=1)
         off = self.origin[:, joint] - p0
         reach = self._reach[:, joint] + now + np.sqrt(np.einsum("fk,fk->f", off, off))
-        unsure = now + move.largest_move(reach) > self._limit * (1 - 1e-9)     # rounding, again
-        check = np.flatnonzero(unsure) if isinstance(frames, slice) else frames[unsure[frames]]
+        risk = now + move.largest_move(reach)
+        unsure = risk > self._limit * (1 - 1e-9)                            # rounding, again
+        whole = isinstance(frames, slice)                 # one verdict for all frames
+        check = np.flatnonzero(unsure) if whole else frames[unsure[frames]]
         err = np.zeros(len(values))
+        if whole and check.size > 4 * _FIRST:
+            # Most trials are refused, mostly on their riskiest frames: measure those first.
+            first = np.argpartition(-risk[check], _FIRST)[:_FIRST]
+            err[check[first]] = self._moved_errors(move, check[first], sub)
+            if err.max() > self._limit:
+                return err, None
+            check = np.delete(check, first)
         if check.size:
-            at = _at(check, sub)
-            err[check] = _joint_errors(move.apply(self.verts[at], check), self.target[at]).max(axis=1)
+            err[check] = self._moved_errors(move, check, sub)
 
         def keep(frames):
             self.local[kind][frames, joint] = values[frames]
@@ -216,6 +227,11 @@ class Probe:
             self.pos[at] = move.apply(self.pos[at], frames)
             self.rot[at] = quat.mul(move.d[frames][:, None], self.rot[at])
         return err, keep
+
+    def _moved_errors(self, move: _Rigid, frames: np.ndarray, sub) -> np.ndarray:
+        """Error [len(frames)] of the subtree's vertices moved, on those frames."""
+        at = _at(frames, sub)
+        return _joint_errors(move.apply(self.verts[at], frames), self.target[at]).max(axis=1)
 
     def _fk_trial(self, kind: int, joint: int, values: np.ndarray):
         sub, p = self._subtree[joint], int(self.parents[joint])
