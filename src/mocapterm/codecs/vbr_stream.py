@@ -25,6 +25,7 @@ ORDERS = (0, 1, 2)
 _ORDER_BITS, _K_BITS, _WIDTH_BITS, OFFSET_BITS = 2, 5, 6, 4
 MAX_K = (1 << _K_BITS) - 1
 MAX_OFFSET = (1 << OFFSET_BITS) - 1
+_WINDOW = 3                   # Rice parameters tried around the mean's (see _rice_bits)
 
 
 def _differences(n: np.ndarray, order: int) -> np.ndarray:
@@ -108,22 +109,23 @@ def _rice_bits(z: np.ndarray, counts: np.ndarray) -> np.ndarray:
     0..MAX_K.
 
     The cost n (k + 1) + sum(z >> k) is convex in k, so it is evaluated on a window of
-    five k around log2 of the mean; a minimum on the window's edge (not the range's) is
+    _WINDOW k around log2 of the mean; a minimum on the window's edge (not the range's) is
     not proven and falls back to every k."""
     counts = counts.reshape(counts.shape + (1,) * (z.ndim - 1 - counts.ndim))
     mean = z.sum(axis=-1, dtype=np.float64) / counts
-    lo = np.clip(np.floor(np.log2(mean + 1.0)).astype(np.int64) - 2, 0, MAX_K - 4)
-    ks = lo[None] + np.arange(5).reshape((5,) + (1,) * lo.ndim)       # [5, ...]
+    lo = np.clip(np.floor(np.log2(mean + 1.0)).astype(np.int64) - _WINDOW // 2, 0, MAX_K + 1 - _WINDOW)
+    ks = lo[None] + np.arange(_WINDOW).reshape((_WINDOW,) + (1,) * lo.ndim)       # [W, ...]
     cost = _rice_costs(z, ks, counts)
     at = cost.argmin(axis=0)
     k = np.take_along_axis(ks, at[None], 0)[0]
-    unproven = ((at == 0) & (k > 0)) | ((at == 4) & (k < MAX_K))
+    unproven = ((at == 0) & (k > 0)) | ((at == _WINDOW - 1) & (k < MAX_K))
     best = cost.min(axis=0)
-    if unproven.any():
-        every = np.broadcast_to(np.arange(MAX_K + 1).reshape((-1,) + (1,) * lo.ndim), (MAX_K + 1,) + lo.shape)
-        full = _rice_costs(z, every, counts)
-        best = np.where(unproven, full.min(axis=0), best)
-        k = np.where(unproven, full.argmin(axis=0), k)
+    if unproven.any():                            # every k, for those series alone
+        zu = z[unproven]
+        cu = np.broadcast_to(counts, lo.shape)[unproven]
+        every = np.broadcast_to(np.arange(MAX_K + 1)[:, None], (MAX_K + 1, zu.shape[0]))
+        full = _rice_costs(zu, every, cu)
+        best[unproven], k[unproven] = full.min(axis=0), full.argmin(axis=0)
     return best, k
 
 
