@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from mocapterm.codecs.base import split_frames
-from mocapterm.codecs.vbr_stream import chunk_bits, plan
+from mocapterm.codecs.vbr_stream import chunk_bits, chunk_plans, plan
 
 
 @pytest.mark.parametrize("frames,chunk", [(574, 64), (10, 64), (1, 64), (2, 64), (130, 4), (300, 7)])
@@ -17,7 +17,12 @@ def test_chunk_bits_equal_the_plans_bits(frames, chunk):
         walk = (rng.normal(0, 1, (frames, 3)).cumsum(0) * scale).astype(np.int64)
         noise = rng.laplace(0, scale, (frames, 3)).astype(np.int64)
         for n in (walk, noise):
-            assert list(chunk_bits(n, chunks)) == [plan(n[a:b]).bits for a, b in chunks]
+            expect = [plan(n[a:b]) for a, b in chunks]
+            assert list(chunk_bits(n, chunks)) == [p.bits for p in expect]
+            for got, want in zip(chunk_plans(n, chunks), expect):
+                assert (got.order, got.bits) == (want.order, want.bits)
+                for field in ("ks", "widths", "heads", "rest"):
+                    assert np.array_equal(getattr(got, field), getattr(want, field)), field
 
 
 def test_version_1_streams_still_decode_and_unknown_versions_are_named(corpus):

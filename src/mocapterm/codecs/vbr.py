@@ -30,7 +30,7 @@ from .base import Codec, Encoded, Parameter, check_frames, split_frames
 from .bitstream import BitReader, BitWriter, bit_width, unzigzag, zigzag
 from .metrics import shell_distances
 from .vbr_search import ChunkRefiner, Search, leverage
-from .vbr_stream import plan, read_chunk, write_chunk
+from .vbr_stream import chunk_plans, read_chunk, write_chunk
 from .vbr_tracks import (ANIMATED, CONSTANT, DEFAULT, REF_BITS, ROTATION, SCALE, TRANSLATION,
                          rebuild_animated, rebuild_constant, step_of, tracks_of)
 
@@ -65,8 +65,9 @@ class VBRCodec(Codec):
             search = Search(motion, tracks, params["max_error"], shell, chunks)
             chosen = search.run(leverage(motion, shell))
             indices, offsets = ChunkRefiner(search, chosen).run()
-            for c, (a, b) in enumerate(chunks):
-                out.append(write_chunk([plan(n[a:b]) for n in indices], offsets[c], version))
+            plans = [chunk_plans(n, chunks) for n in indices]            # [track][chunk]
+            for c in range(len(chunks)):
+                out.append(write_chunk([p[c] for p in plans], offsets[c], version))
         codec_data = _write_clip(tracks, chosen, motion.scales is not None, version)
         return Encoded(codec_data, out, [b - a for a, b in chunks])
 

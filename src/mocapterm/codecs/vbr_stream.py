@@ -71,9 +71,27 @@ def _k_step_bits(ks: np.ndarray) -> np.ndarray:
 
 def chunk_bits(n: np.ndarray, chunks: list[tuple[int, int]]) -> np.ndarray:
     """``plan(n[a:b]).bits`` of every chunk [C], computed for all chunks at once (the
-    search's cost of a track on a grid): chunks side by side, a short last one padded
-    (the padding zeroed before counting), samples on the last axis (numpy reduces it
-    fastest)."""
+    search's cost of a track on a grid)."""
+    return _batch(n, chunks)[0].min(axis=0)
+
+
+def chunk_plans(n: np.ndarray, chunks: list[tuple[int, int]]) -> list[Plan]:
+    """``plan(n[a:b])`` of every chunk, from the same batch."""
+    bits, ks, widths, z, heads = _batch(n, chunks)
+    out = []
+    for c, order in enumerate(bits.argmin(axis=0)):                  # the first cheapest, as plan
+        length = chunks[c][1] - chunks[c][0]
+        h = heads[order][c, :, :order].T if order else np.zeros((0, 3), np.uint64)
+        out.append(Plan(int(order), ks[order, c], widths[order, c], h, z[order, c, :, order:length].T,
+                        int(bits[order, c])))
+    return out
+
+
+def _batch(n: np.ndarray, chunks: list[tuple[int, int]]):
+    """Every order's bits [order, C], Rice k [order, C, 3], head widths [order, C, 3],
+    zigzagged residuals past the heads [order, C, 3, L] and heads (per order, [C, 3, order])
+    of all chunks: side by side, a short last one padded (the padding zeroed before
+    counting), samples on the last axis (numpy reduces it fastest)."""
     starts = np.array([a for a, _ in chunks], np.int64)
     lengths = np.array([b - a for a, b in chunks], np.int64)
     width = int(lengths.max())
@@ -82,9 +100,10 @@ def chunk_bits(n: np.ndarray, chunks: list[tuple[int, int]]) -> np.ndarray:
     e1 = np.concatenate([e0[..., :1], np.diff(e0, axis=-1)], axis=-1)
     e2 = np.concatenate([e1[..., :1], np.diff(e1, axis=-1)], axis=-1)
     z = zigzag(np.stack([e0, e1, e2]))                                 # [order, C, 3, L]
-    heads = np.zeros(z.shape[:3], np.int64)                            # head bits per component
-    heads[1] = _bit_lengths(z[1, ..., 0])
-    heads[2] = 2 * _bit_lengths(np.maximum(z[2, ..., 0], z[2, ..., min(1, width - 1)]))
+    heads = [None, z[1, ..., :1].copy(), z[2, ..., :2].copy()]
+    widths = np.zeros(z.shape[:3], np.int64)                           # head width per component
+    widths[1] = _bit_lengths(heads[1].max(axis=-1))
+    widths[2] = _bit_lengths(heads[2].max(axis=-1))
     z[1, ..., :1] = 0                                                  # heads are not Rice-coded
     z[2, ..., :2] = 0
     if lengths.min() < width:
@@ -92,10 +111,10 @@ def chunk_bits(n: np.ndarray, chunks: list[tuple[int, int]]) -> np.ndarray:
     orders = np.arange(3)[:, None]
     counts = lengths[None] - orders                                    # [order, C]
     rice, ks = _rice_bits(z, np.maximum(counts, 1))
-    bits = (_ORDER_BITS + _K_BITS + 3 * _WIDTH_BITS + heads.sum(axis=2) + rice.sum(axis=2)
+    bits = (_ORDER_BITS + _K_BITS + 3 * _WIDTH_BITS + orders * widths.sum(axis=2) + rice.sum(axis=2)
             + _k_step_bits(ks))
     bits = np.where((orders > 0) & (counts <= 0), np.iinfo(np.int64).max, bits)
-    return bits.min(axis=0)
+    return bits, ks, widths, z, heads
 
 
 def _bit_lengths(z: np.ndarray) -> np.ndarray:
