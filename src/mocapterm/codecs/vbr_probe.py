@@ -133,11 +133,17 @@ class Probe:
         return cls(parents, shell, target, world[0], local, eps)
 
     def _reaches(self) -> np.ndarray:
-        """[F, J]: the farthest original vertex of each joint's subtree from the joint."""
-        out = np.empty(self.origin.shape[:2])
-        for j, sub in enumerate(self._subtree):
-            d = self.target[:, sub] - self.origin[:, j, None, None]
-            out[:, j] = np.sqrt(np.einsum("...k,...k->...", d, d).reshape(len(d), -1).max(axis=1))
+        """[F, J]: a bound on the distance from each joint to the farthest original vertex
+        of its subtree (its own vertices, else a child's distance plus the child's reach),
+        built from the leaves up."""
+        d = self.target - self.origin[:, :, None, :]
+        e = np.einsum("...k,...k->...", d, d)
+        out = np.sqrt(np.maximum(np.maximum(e[..., 0], e[..., 1]), e[..., 2]))     # own vertices
+        for j in range(len(self.parents) - 1, 0, -1):                  # children after parents
+            p = int(self.parents[j])
+            if p >= 0:
+                step = self.origin[:, j] - self.origin[:, p]
+                np.maximum(out[:, p], out[:, j] + np.sqrt(np.einsum("fk,fk->f", step, step)), out=out[:, p])
         return out
 
     # --- the whole candidate ----------------------------------------------------------------
