@@ -61,20 +61,13 @@ class Quantized:
 class Track:
     """One joint's rotation, translation or scale, ready to quantize on any grid."""
 
-    def __init__(self, kind: int, joint: int, values: np.ndarray):
+    def __init__(self, kind: int, joint: int, values: np.ndarray, parts=None):
+        """``parts``: (vectors, ref, relative) of a rotation, when computed for many joints
+        at once (``rotation_parts``)."""
         self.kind = kind
         self.joint = joint
         if kind == ROTATION:
-            q = quat.make_continuous(quat.normalize(values))
-            self.quats = q
-            self.vectors = 2.0 * quat.log(q)                 # continuous rotation vectors
-            first = q[0] * (1.0 if q[0, 0] >= 0 else -1.0) if len(q) else quat.identity()
-            r0 = 2.0 * quat.log(first)
-            self.ref = np.clip(np.round(r0 / np.pi * _REF_MAX), -_REF_MAX, _REF_MAX).astype(np.int64)
-            rel = quat.mul(quat.conj(ref_to_quat(self.ref))[None], q) if len(q) else q
-            if len(rel) and rel[0, 0] < 0:
-                rel = -rel
-            self.relative = 2.0 * quat.log(quat.make_continuous(rel))
+            self.vectors, self.ref, self.relative = parts if parts is not None else rotation_parts(values)
         else:
             self.vectors = np.asarray(values, dtype=np.float64) - (1.0 if kind == SCALE else 0.0)
             self.relative = self.vectors
@@ -133,11 +126,28 @@ def rebuild_animated(kind: int, n: np.ndarray, step, ref: np.ndarray | None) -> 
     return v + (1.0 if kind == SCALE else 0.0)
 
 
+def rotation_parts(values: np.ndarray):
+    """Of rotations [F, ..., 4] (frames first, any joints after): continuous rotation
+    vectors, the coarse reference codes [..., 3] (of the first sample) and the rotation
+    vectors relative to the reference."""
+    q = quat.make_continuous(quat.normalize(values))
+    vectors = 2.0 * quat.log(q)
+    if not len(q):
+        return vectors, np.zeros(q.shape[1:-1] + (3,), np.int64), vectors
+    first = q[0] * np.where(q[0, ..., :1] >= 0, 1.0, -1.0)
+    r0 = 2.0 * quat.log(first)
+    ref = np.clip(np.round(r0 / np.pi * _REF_MAX), -_REF_MAX, _REF_MAX).astype(np.int64)
+    rel = quat.mul(quat.conj(ref_to_quat(ref))[None], q)
+    rel = rel * np.where(rel[:1, ..., :1] < 0, -1.0, 1.0)
+    return vectors, ref, 2.0 * quat.log(quat.make_continuous(rel))
+
+
 def tracks_of(motion) -> list[Track]:
     """The tracks of a motion in stored order: all rotations, all translations, then all
     scales (when the motion has them)."""
     j = motion.n_joints
-    out = [Track(ROTATION, i, motion.rotations[:, i]) for i in range(j)]
+    vectors, ref, relative = rotation_parts(motion.rotations)
+    out = [Track(ROTATION, i, None, (vectors[:, i], ref[i], relative[:, i])) for i in range(j)]
     out += [Track(TRANSLATION, i, motion.translations[:, i]) for i in range(j)]
     if motion.scales is not None:
         out += [Track(SCALE, i, motion.scales[:, i]) for i in range(j)]
