@@ -10,6 +10,9 @@ a trial measures the subtree alone:
   shifts the cached vertices of the subtree by that one per-frame rigid motion: no FK.
 - a scale of j changes the subtree's shape: FK from j's parent (its cached world transform
   stands in as the root) down the subtree.
+Frames need no measuring where the vertex's current error plus a bound on how far the rigid
+move can carry it (shift + 2 sin(angle / 2) x its distance from j) stays under the limit:
+most frames of a large subtree, where most trials are refused.
 Kept changes update the cached vertices and world transforms; ``refresh`` recomputes them
 from scratch (the search calls it between passes, so rounding does not accumulate).
 
@@ -24,6 +27,9 @@ import numpy as np
 from ..core import quat
 from . import metrics
 from .vbr_tracks import ROTATION, SCALE, TRANSLATION
+
+
+_FIRST = 8                                    # frames a trial measures before the rest
 
 
 def _axes(q: np.ndarray) -> np.ndarray:
@@ -127,11 +133,17 @@ class Probe:
         return cls(parents, shell, target, world[0], local, eps)
 
     def _reaches(self) -> np.ndarray:
-        """[F, J]: the farthest original vertex of each joint's subtree from the joint."""
-        out = np.empty(self.origin.shape[:2])
-        for j, sub in enumerate(self._subtree):
-            d = self.target[:, sub] - self.origin[:, j, None, None]
-            out[:, j] = np.sqrt(np.einsum("...k,...k->...", d, d).reshape(len(d), -1).max(axis=1))
+        """[F, J]: a bound on the distance from each joint to the farthest original vertex
+        of its subtree (its own vertices, else a child's distance plus the child's reach),
+        built from the leaves up."""
+        d = self.target - self.origin[:, :, None, :]
+        e = np.einsum("...k,...k->...", d, d)
+        out = np.sqrt(np.maximum(np.maximum(e[..., 0], e[..., 1]), e[..., 2]))     # own vertices
+        for j in range(len(self.parents) - 1, 0, -1):                  # children after parents
+            p = int(self.parents[j])
+            if p >= 0:
+                step = self.origin[:, j] - self.origin[:, p]
+                np.maximum(out[:, p], out[:, j] + np.sqrt(np.einsum("fk,fk->f", step, step)), out=out[:, p])
         return out
 
     # --- the whole candidate ----------------------------------------------------------------
@@ -173,9 +185,9 @@ class Probe:
         return kept
 
     def _trial(self, kind: int, joint: int, values: np.ndarray, frames):
-        """Error [F] of the subtree with the track changed on ``frames`` (0 elsewhere, and
-        where it is proven within the bound), and a function that keeps the change on
-        some frames."""
+        """Error [F] of the subtree with the track changed on ``frames`` (0 elsewhere, where
+        it is proven within the bound, and, for all frames at once, past a first frame
+        over the bound), and a function that keeps the change on some frames."""
         if kind == SCALE:
             return self._fk_trial(kind, joint, values)
         return self._rigid_trial(kind, joint, values, frames)
@@ -198,12 +210,20 @@ class Probe:
         now = self.errors[:, sub].max(axis=1)
         off = self.origin[:, joint] - p0
         reach = self._reach[:, joint] + now + np.sqrt(np.einsum("fk,fk->f", off, off))
-        unsure = now + move.largest_move(reach) > self._limit * (1 - 1e-9)     # rounding, again
-        check = np.flatnonzero(unsure) if isinstance(frames, slice) else frames[unsure[frames]]
+        risk = now + move.largest_move(reach)
+        unsure = risk > self._limit * (1 - 1e-9)                            # rounding, again
+        whole = isinstance(frames, slice)                 # one verdict for all frames
+        check = np.flatnonzero(unsure) if whole else frames[unsure[frames]]
         err = np.zeros(len(values))
+        if whole and check.size > 4 * _FIRST:
+            # Most trials are refused, mostly on their riskiest frames: measure those first.
+            first = np.argpartition(-risk[check], _FIRST)[:_FIRST]
+            err[check[first]] = self._moved_errors(move, check[first], sub)
+            if err.max() > self._limit:
+                return err, None
+            check = np.delete(check, first)
         if check.size:
-            at = _at(check, sub)
-            err[check] = _joint_errors(move.apply(self.verts[at], check), self.target[at]).max(axis=1)
+            err[check] = self._moved_errors(move, check, sub)
 
         def keep(frames):
             self.local[kind][frames, joint] = values[frames]
@@ -213,6 +233,11 @@ class Probe:
             self.pos[at] = move.apply(self.pos[at], frames)
             self.rot[at] = quat.mul(move.d[frames][:, None], self.rot[at])
         return err, keep
+
+    def _moved_errors(self, move: _Rigid, frames: np.ndarray, sub) -> np.ndarray:
+        """Error [len(frames)] of the subtree's vertices moved, on those frames."""
+        at = _at(frames, sub)
+        return _joint_errors(move.apply(self.verts[at], frames), self.target[at]).max(axis=1)
 
     def _fk_trial(self, kind: int, joint: int, values: np.ndarray):
         sub, p = self._subtree[joint], int(self.parents[joint])
