@@ -1,6 +1,7 @@
 """The core commands: info, convert, validate, plugins; one-line errors; --debug."""
 
 import json
+import os
 import subprocess
 import sys
 
@@ -51,6 +52,15 @@ def test_info_reports_bad_files_and_exits_1(tmp_path):
     assert res.exit_code == 1
     data = json.loads(res.output)
     assert "error" in data[1] and str(bad) in data[1]["error"]
+
+
+def test_info_table_prints_each_bad_file_as_one_error_line_on_stderr(tmp_path):
+    bad = tmp_path / ("a_rather_long_folder_name_" * 3) / "empty_take_with_a_long_name.trc"
+    bad.parent.mkdir()
+    bad.write_text("")
+    proc = mocapterm("info", REST, bad, env={**os.environ, "COLUMNS": "80"})
+    assert proc.returncode == 1 and "rest.bvh" in proc.stdout
+    assert proc.stderr == f"error: {bad}:1: empty file, expected a TRC header ('PathFileType ...')\n"
 
 
 def test_convert_round_trips_and_refuses_unknown_targets(tmp_path):

@@ -147,9 +147,9 @@ def _print_info(results):
                count, r["units"]] + ([f"{r['height']:.3g}"] if wide else [])
         table.add_row(*row)
     console.print(table)
-    for r in results:
+    for r in results:   # one plain line each on stderr, never wrapped to the table's width
         if "error" in r:
-            console.print(f"[red]error[/red] {r['error']}", highlight=False)
+            click.echo(f"error: {r['error']}", err=True)
 
 
 def _display_path(path: str) -> str:
