@@ -43,6 +43,27 @@ def test_compress_a_directory(corpus, tmp_path):
     assert sorted(p.name for p in out.iterdir()) == ["81_16.mcz", "90_10.mcz"]
 
 
+def test_walking_a_directory_leaves_marker_files_out(corpus, tmp_path):
+    src = tmp_path / "in"
+    src.mkdir()
+    (src / "81_16.acl.sjson").write_bytes((corpus / "acl" / "81_16.acl.sjson").read_bytes())
+    (src / "Knee.trc").write_bytes((corpus / "trc" / "Knee.trc").read_bytes())
+    out = tmp_path / "out"
+    out.mkdir()
+    r = run("compress", src, "-o", out, "--codec", "lossless")
+    assert r.exit_code == 0, r.output
+    assert [p.name for p in out.iterdir()] == ["81_16.mcz"]
+    r = run("report", src, "--codec", "lossless", "--json")
+    assert r.exit_code == 0, r.output
+    assert [row["path"] for row in json.loads(r.stdout)] == [str(src / "81_16.acl.sjson"), "TOTAL"]
+
+
+def test_compressing_a_marker_file_is_one_error_line(corpus, tmp_path):
+    r = run("compress", corpus / "trc" / "Knee.trc", "-o", tmp_path / "k.mcz")
+    assert r.exit_code == 1 and not (tmp_path / "k.mcz").exists()
+    assert r.output == f"error: {corpus / 'trc' / 'Knee.trc'}: holds markers, not a skeleton; codecs compress skeleton motion\n"
+
+
 def test_report_formats_and_totals(corpus, tmp_path):
     args = ["report", corpus / "acl" / "81_16.acl.sjson", corpus / "acl" / "90_10.acl.sjson",
             "--codec", "lossless", "--codec", "vbr", "--jobs", "2"]

@@ -71,9 +71,8 @@ def _progress():
 def compress(inputs, output, codec_name, max_error, param_items, as_json, read_options):
     """Compress motion files into .mcz containers (directories are walked)."""
     import json
-    from .. import io
     from . import container, get_codec
-    from .report import report_files
+    from .report import load_skeleton, report_files
     codec = get_codec(codec_name)
     params = parse_params(param_items, [codec.name], max_error)[codec.name]
     files = report_files(inputs)
@@ -87,7 +86,7 @@ def compress(inputs, output, codec_name, max_error, param_items, as_json, read_o
         task = bar.add_task(f"compressing ({codec.name})", total=len(files))
         for f in files:
             target = output / (f.name.split(".")[0] + ".mcz") if to_dir else output
-            motion = io.load(f, **read_options)
+            motion = load_skeleton(f, **read_options)
             enc = container.write(target, motion, codec.name, params)
             raw = motion.n_joints * motion.n_frames * 40
             results.append({"input": str(f), "output": str(target), "codec": codec.name,

@@ -34,7 +34,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from ..errors import MocaptermError
+from ..errors import FormatError, MocaptermError
 
 FIELDS_SHOWN = ("path", "codec", "frames", "joints", "raw_acl_bytes", "channel_bytes", "payload_bytes",
                 "file_bytes", "ratio_acl", "ratio_channels", "ratio_file", "bits_per_joint_sample",
@@ -88,6 +88,15 @@ class ReportRow:
         return {k: d[k] for k in FIELDS_SHOWN}
 
 
+def load_skeleton(path, **read_options):
+    """The skeleton motion in ``path``; a marker file is refused in one line."""
+    from .. import io
+    motion = io.load(path, **read_options)
+    if not hasattr(motion, "skeleton"):
+        raise FormatError(path, "holds markers, not a skeleton; codecs compress skeleton motion")
+    return motion
+
+
 def measure(path, codec_name: str, params: dict | None = None) -> ReportRow:
     """One file through one codec: sizes, errors and times (errors become the row's error)."""
     from .. import io
@@ -98,9 +107,7 @@ def measure(path, codec_name: str, params: dict | None = None) -> ReportRow:
     from .thesis import channel_bytes
     row = ReportRow(os.fspath(path), codec_name)
     try:
-        motion = io.load(path)
-        if not hasattr(motion, "skeleton"):
-            raise MocaptermError(f"{path}: holds markers, not a skeleton; codecs compress skeleton motion")
+        motion = load_skeleton(path)
         codec = get_codec(codec_name)
         p = codec.resolve(params)
         t = time.perf_counter()
@@ -126,9 +133,16 @@ def measure(path, codec_name: str, params: dict | None = None) -> ReportRow:
 
 
 def report_files(paths) -> list[Path]:
-    """The motion files named or found under directories (.mcz containers left out)."""
-    from ..io import iter_motion_files
-    return [p for p in iter_motion_files(paths) if not p.name.lower().endswith(".mcz")]
+    """The files named, and the skeleton files found under directories (.mcz containers
+    and marker formats left out: codecs compress skeletons)."""
+    from ..io import _suffixes, formats, iter_motion_files
+    skeleton_exts = {e for f in formats() if f.can_read and f.kind == "skeleton" for e in f.extensions}
+    out = []
+    for p in map(Path, paths):
+        walked = iter_motion_files([p])
+        out += walked if not p.is_dir() else [
+            f for f in walked if any(s in skeleton_exts for s in _suffixes(f))]
+    return [p for p in out if not p.name.lower().endswith(".mcz")]
 
 
 def run_report(paths, codecs, params: dict | None = None, *, progress=None, cancel=None,
