@@ -103,6 +103,27 @@ def test_report_api_cancels(corpus):
     assert len(rows) == 1 and seen == [1]
 
 
+def test_report_interrupted_drops_the_queued_work(corpus, monkeypatch):
+    """Ctrl-C in a report of several workers: the queued files are cancelled, not run
+    to the end before the command can exit."""
+    import pytest
+    from concurrent.futures import ProcessPoolExecutor
+    from mocapterm.codecs import report
+    futures = []
+
+    class Pool(ProcessPoolExecutor):
+        def submit(self, *args, **kwargs):
+            futures.append(super().submit(*args, **kwargs))
+            return futures[-1]
+    monkeypatch.setattr(report, "ProcessPoolExecutor", Pool)
+
+    def progress(done, total, row):
+        raise KeyboardInterrupt
+    with pytest.raises(KeyboardInterrupt):
+        report.run_report([corpus / "acl"], ["lossless", "thesis"], progress=progress, jobs=2)
+    assert len(futures) >= 16 and sum(f.cancelled() for f in futures) >= len(futures) - 5
+
+
 def test_report_table_fits_80_columns(corpus, tmp_path, monkeypatch):
     monkeypatch.setenv("COLUMNS", "80")
     bad = tmp_path / "bad.bvh"

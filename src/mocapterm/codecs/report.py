@@ -167,16 +167,21 @@ def run_report(paths, codecs, params: dict | None = None, *, progress=None, canc
                 break
             finished(i, measure(*task))
     else:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
+        pool = ProcessPoolExecutor(max_workers=jobs)
+        try:
             pending = {pool.submit(measure, *t): i for i, t in enumerate(tasks)}
             while pending:
                 ready, _ = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
                 for fut in ready:
                     finished(pending.pop(fut), fut.result())
                 if cancel is not None and cancel.is_set():
-                    for fut in pending:
-                        fut.cancel()
                     break
+        except BaseException:   # Ctrl-C or an error: stop the workers, or exit waits for them
+            for process in list((pool._processes or {}).values()):
+                process.terminate()
+            raise
+        finally:   # on cancel too the queued files are dropped, not run
+            pool.shutdown(wait=not pending, cancel_futures=True)
     return [r for r in rows if r is not None]
 
 
