@@ -127,6 +127,18 @@ def test_a_path_runs_the_default_command():
     assert cli.default_command() in ("open", "info")
 
 
+def test_ctrl_c_is_one_line_and_exit_status_130():
+    from mocapterm.cli import MocaptermGroup
+    import click
+
+    def interrupted():
+        raise KeyboardInterrupt
+    group = MocaptermGroup()
+    group.add_command(click.Command("long", callback=interrupted))
+    res = CliRunner().invoke(group, ["long"])
+    assert (res.exit_code, res.output) == (130, "error: interrupted\n")
+
+
 def test_help_and_version():
     assert "convert" in run("--help").output
     assert run("--version").output.startswith("mocapterm, version")

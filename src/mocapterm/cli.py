@@ -54,9 +54,13 @@ class MocaptermGroup(click.Group):
             if ctx.meta.get("mocapterm.debug"):
                 raise
             raise UserError(str(exc)) from exc
-        except (click.ClickException, click.exceptions.Exit, click.exceptions.Abort, SystemExit,
-                KeyboardInterrupt):
+        except (click.ClickException, click.exceptions.Exit, click.exceptions.Abort, SystemExit):
             raise
+        except KeyboardInterrupt:   # Ctrl-C: outputs are atomic, so nothing partial is left
+            if ctx.meta.get("mocapterm.debug"):
+                raise
+            click.echo("error: interrupted", err=True)
+            sys.exit(130)
         except Exception as exc:  # a bug: still one line unless --debug
             if ctx.meta.get("mocapterm.debug"):
                 raise
