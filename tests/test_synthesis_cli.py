@@ -90,6 +90,16 @@ def test_transition_errors_are_one_line_and_leave_no_output(tmp_path):
     assert res.exit_code == 1 and "installed: " in res.output
 
 
+def test_a_report_in_a_missing_folder_fails_before_the_motion_is_written(tmp_path):
+    plan = tmp_path / "piece.toml"
+    plan.write_text(f'[[clip]]\npath = "{KICK}"\n\n[[clip]]\npath = "{BOW}"\n')
+    out, rep = tmp_path / "x.bvh", tmp_path / "missing" / "r.json"
+    for args in (["transition", KICK, BOW, "--window", "0.3s"], ["choreo", plan]):
+        res = run(*args, "-o", out, "--report", rep)
+        assert res.exit_code == 1 and res.output.endswith(f"error: {rep}: the directory {rep.parent} does not exist\n")
+        assert not out.exists()
+
+
 def test_a_real_process_prints_no_traceback(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "mocapterm", "transition", str(KICK), str(SALSA[1]),
                            "-o", str(tmp_path / "x.bvh")], capture_output=True, text=True, timeout=120)

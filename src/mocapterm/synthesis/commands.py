@@ -87,6 +87,8 @@ def _deliver(motion, output: Path, report: dict, seams: list[dict], title: str,
              report_path: Path | None, as_json: bool) -> None:
     """Write the motion and the report; print the JSON, or the seam table and a summary."""
     from .. import io
+    if report_path is not None and not report_path.absolute().parent.is_dir():   # before the motion
+        raise UsageError(f"{report_path}: the directory {report_path.parent} does not exist")
     io.save(motion, output)
     report["output"] = str(output)
     text = json.dumps(report, indent=2)
