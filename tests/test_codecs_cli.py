@@ -90,6 +90,15 @@ def test_errors_are_one_line(corpus, tmp_path):
     assert not (tmp_path / "x.bvh").exists() and not (tmp_path / "y.mcz").exists()
 
 
+def test_a_parameter_no_codec_takes_is_refused(corpus, tmp_path):
+    src = corpus / "acl" / "81_16.acl.sjson"
+    r = run("compress", src, "-o", tmp_path / "x.mcz", "--param", "max_eror=0.1")
+    assert r.exit_code == 1 and not (tmp_path / "x.mcz").exists()
+    assert r.output == "error: --param max_eror=0.1: no codec of vbr takes max_eror\n"
+    r = run("report", src, "--codec", "lossless", "--codec", "vbr", "--param", "chunk_frames=32")
+    assert r.exit_code == 0, r.output   # a key some codec takes goes to those that take it
+
+
 def test_report_api_cancels(corpus):
     import threading
     from mocapterm.codecs.report import run_report

@@ -38,6 +38,8 @@ def parse_params(items, codec_names, max_error: str | None) -> dict:
             raise UsageError(f"--param expects key=value, got {item!r}")
         codec, dot, name = key.rpartition(".")
         targets = [codec] if dot else codec_names
+        if not dot and not any(name in get_codec(c).parameters for c in targets):
+            raise UsageError(f"--param {item}: no codec of {', '.join(targets)} takes {name}")
         for c in targets:
             if c not in out:
                 raise UsageError(f"--param {item}: codec {c!r} is not one of {', '.join(codec_names)}")
