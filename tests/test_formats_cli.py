@@ -67,6 +67,7 @@ def test_markers_do_not_become_a_skeleton(corpus, tmp_path):
     result = CliRunner().invoke(cli, ["convert", str(corpus / "trc" / "Anto.trc"), str(tmp_path / "x.bvh")])
     assert result.exit_code == 1
     assert result.output.strip().count("\n") == 0 and "does not write markers" in result.output
+    assert result.output.startswith(f"error: {tmp_path / 'x.bvh'}: ")   # the file it concerns
     assert not list(tmp_path.iterdir())
 
 

@@ -194,7 +194,7 @@ def save(data: Motion | Markers, path: str | os.PathLike, format: str | FormatPl
         fmt = writers[0]
     kind = "skeleton" if isinstance(data, Motion) else "markers"
     if not fmt.can_write or kind not in fmt.writes:
-        raise UsageError(f"format {fmt.name} does not write {kind} data")
+        raise UsageError(f"{path}: format {fmt.name} does not write {kind} data")
     with atomic_output(path) as tmp:
         fmt.write(data, tmp, **options)
     return fmt
