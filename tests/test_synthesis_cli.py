@@ -100,6 +100,16 @@ def test_a_report_in_a_missing_folder_fails_before_the_motion_is_written(tmp_pat
         assert not out.exists()
 
 
+def test_unknown_foot_joints_are_one_line(tmp_path):
+    plan = tmp_path / "piece.toml"
+    plan.write_text(f'[options]\nfeet = ["Foot_L", "lFoot"]\n[[clip]]\npath = "{KICK}"\n[[clip]]\npath = "{BOW}"\n')
+    for args in (["transition", KICK, BOW, "--feet", "Foot_L,lFoot"], ["choreo", plan]):
+        res = run(*args, "-o", tmp_path / "x.bvh")
+        assert res.exit_code == 1 and "internal error" not in res.output
+        assert res.output.startswith("error: feet: no joint named 'lFoot' (joints: joint_Root, Hips, ")
+        assert not (tmp_path / "x.bvh").exists()
+
+
 def test_a_real_process_prints_no_traceback(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "mocapterm", "transition", str(KICK), str(SALSA[1]),
                            "-o", str(tmp_path / "x.bvh")], capture_output=True, text=True, timeout=120)

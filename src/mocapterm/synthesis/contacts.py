@@ -19,6 +19,7 @@ import numpy as np
 
 from ..core import units as _units
 from ..core.motion import Motion
+from ..errors import UsageError
 from .features import floor_axes, velocities
 
 DEFAULT_HEIGHT_CM = 6.0
@@ -36,6 +37,9 @@ def cm_per_unit(skeleton) -> float:
 def foot_joints(skeleton, names: list[str] | None = None) -> list[int]:
     """Indices of the feet (each with a parent and grandparent, for leg IK)."""
     if names:
+        unknown = [n for n in names if n not in skeleton.names]
+        if unknown:
+            raise UsageError(f"feet: no joint named {unknown[0]!r} (joints: {', '.join(skeleton.names[:8])}, ...)")
         feet = [skeleton.index(n) for n in names]
     else:
         feet = [j for j, n in enumerate(skeleton.names) if _FOOT.search(n) and not _TOE.search(n)]
