@@ -172,3 +172,13 @@ def test_fuzzed_plans_raise_only_project_errors(tmp_path):
     p.write_bytes(b"\xff\xfe\x00garbage")
     with pytest.raises(FormatError, match="not UTF-8"):
         Plan.load(p)
+
+
+def test_the_plan_in_the_docs_loads(tmp_path):
+    import re
+    from pathlib import Path
+    doc = (Path(__file__).parent.parent / "docs" / "synthesis.md").read_text()
+    plan = tmp_path / "piece.toml"
+    plan.write_text(re.search(r"```toml\n(.*?)```", doc, re.S).group(1))
+    loaded = Plan.load(plan)
+    assert len(loaded.clips) == 2 and loaded.tempo == 120
