@@ -110,6 +110,14 @@ def test_unknown_foot_joints_are_one_line(tmp_path):
         assert not (tmp_path / "x.bvh").exists()
 
 
+def test_what_the_clips_of_a_plan_cannot_do_names_the_plan(tmp_path):
+    plan = tmp_path / "piece.toml"
+    plan.write_text(f'[[clip]]\npath = "{KICK}"\nout = "99s"\n[[clip]]\npath = "{BOW}"\n')
+    res = run("choreo", plan, "-o", tmp_path / "x.bvh")
+    assert res.exit_code == 1
+    assert res.output == f"error: {plan}: clip 1: out at 99 s is past the clip's end (11.9333 s)\n"
+
+
 def test_a_real_process_prints_no_traceback(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "mocapterm", "transition", str(KICK), str(SALSA[1]),
                            "-o", str(tmp_path / "x.bvh")], capture_output=True, text=True, timeout=120)

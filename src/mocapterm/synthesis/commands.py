@@ -187,10 +187,14 @@ def choreo(plan_path, output, report_path, as_json):
     the seam metrics.
     """
     from .choreo import Plan, choreograph, load_clips
+    from .pairing import SynthesisError
     plan = Plan.load(plan_path)
-    clips = load_clips(plan)
-    with _progress("transitions", not as_json) as update:
-        motion, report = choreograph(plan, clips, progress=update)
+    try:   # what the plan asks that its clips cannot do: the error names the plan
+        clips = load_clips(plan)
+        with _progress("transitions", not as_json) as update:
+            motion, report = choreograph(plan, clips, progress=update)
+    except SynthesisError as exc:
+        raise SynthesisError(f"{plan_path}: {exc}") from None
     data = report.to_json()
     rows = [dict(s, seam=k + 1) for k, s in enumerate(data["transitions"])]
     _deliver(motion, output, data, rows, f"{plan_path.name}: {len(plan.clips)} clips, "
