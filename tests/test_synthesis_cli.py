@@ -118,6 +118,12 @@ def test_what_the_clips_of_a_plan_cannot_do_names_the_plan(tmp_path):
     assert res.output == f"error: {plan}: clip 1: out at 99 s is past the clip's end (11.9333 s)\n"
 
 
+def test_a_graph_without_transitions_under_the_threshold_says_so(tmp_path):
+    res = run("graph", "build", KICK, "--threshold", "1", "-o", tmp_path / "g.json")
+    assert res.exit_code == 1 and "nan" not in res.output
+    assert res.output == "error: no transition under 1 cm found: raise --threshold\n"
+
+
 def test_a_real_process_prints_no_traceback(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "mocapterm", "transition", str(KICK), str(SALSA[1]),
                            "-o", str(tmp_path / "x.bvh")], capture_output=True, text=True, timeout=120)

@@ -311,6 +311,8 @@ def build_graph(clips: list[Motion], paths: list[str], *, threshold_cm: float = 
     for ca, cb, t in accepted:
         edges.append(Edge(ends[(ca, t.frame_a)], where[(cb, t.frame_b + t.window)], t))
     keep = largest_scc(len(nodes), [(e.src, e.dst) for e in edges])
+    if not found:
+        raise SynthesisError(f"no transition under {threshold_cm:g} cm found: raise --threshold")
     if len(keep) < 2:
         raise SynthesisError(f"no cycle of transitions under {threshold_cm:g} cm: raise --threshold "
                              f"(the cheapest transition found costs "
