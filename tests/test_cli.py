@@ -110,21 +110,29 @@ def test_plugins_json_lists_builtins_and_what_they_register():
     assert data["failures"] == []
 
 
-def test_a_path_runs_the_default_command():
+def test_a_path_runs_the_default_command(tmp_path, monkeypatch):
+    from mocapterm import cli as cli_module
     from mocapterm.cli import MocaptermGroup
     import click
+    monkeypatch.setattr(cli_module, "_interactive", lambda: True)
     seen = []
     group = MocaptermGroup()
     group.add_command(click.Command("info", callback=lambda paths: seen.append(("info", paths)),
                                     params=[click.Argument(["paths"], nargs=-1)]))
-    CliRunner().invoke(group, ["some/dir"])
-    assert seen == [("info", ("some/dir",))]
+    CliRunner().invoke(group, [str(tmp_path)])
+    assert seen == [("info", (str(tmp_path),))]
     group.add_command(click.Command("open", callback=lambda paths: seen.append(("open", paths)),
                                     params=[click.Argument(["paths"], nargs=-1)]))
-    CliRunner().invoke(group, ["some/dir"])
+    CliRunner().invoke(group, [str(tmp_path)])
     CliRunner().invoke(group, [])
-    assert seen[1:] == [("open", ("some/dir",)), ("open", ())]
+    assert seen[1:] == [("open", (str(tmp_path),)), ("open", ())]
     assert cli.default_command() in ("open", "info")
+    # a file, several paths, or no terminal (a pipe, a script): the browser cannot help; info
+    CliRunner().invoke(group, [str(REST)])
+    CliRunner().invoke(group, [str(tmp_path), str(tmp_path)])
+    monkeypatch.setattr(cli_module, "_interactive", lambda: False)
+    CliRunner().invoke(group, [str(tmp_path)])
+    assert seen[3:] == [("info", (str(REST),)), ("info", (str(tmp_path),) * 2), ("info", (str(tmp_path),))]
 
 
 def test_ctrl_c_is_one_line_and_exit_status_130():

@@ -29,6 +29,10 @@ class UserError(click.ClickException):
         click.echo(f"error: {self.message}", err=True)
 
 
+def _interactive() -> bool:
+    return sys.stdin.isatty() and sys.stdout.isatty()
+
+
 class MocaptermGroup(click.Group):
     """Routes ``mocapterm PATH...`` to the default command and turns project errors into
     one-line messages."""
@@ -36,7 +40,7 @@ class MocaptermGroup(click.Group):
     def parse_args(self, ctx, args):
         first = next((a for a in args if not a.startswith("-")), None)
         if first is not None and first not in self.commands:
-            default = self.default_command()
+            default = self.default_command(args)
             if default:
                 i = args.index(first)
                 args = args[:i] + [default] + args[i:]
@@ -44,8 +48,12 @@ class MocaptermGroup(click.Group):
             args = list(args) + ["open"]
         return super().parse_args(ctx, args)
 
-    def default_command(self) -> str | None:
-        return next((c for c in DEFAULT_COMMANDS if c in self.commands), None)
+    def default_command(self, args=()) -> str | None:
+        """`open` for at most one folder in a terminal; else `info` (files, several paths,
+        or no terminal: the browser would wait for keys that never come)."""
+        paths = [a for a in args if not a.startswith("-")]
+        browse = _interactive() and len(paths) <= 1 and all(os.path.isdir(p) for p in paths)
+        return next((c for c in DEFAULT_COMMANDS if c in self.commands and (browse or c != "open")), None)
 
     def invoke(self, ctx):
         try:
@@ -82,7 +90,7 @@ def _show_warning(message, category, filename, lineno, file=None, line=None):
 def cli(ctx, debug):
     """Motion-capture archives in the terminal.
 
-    `mocapterm DIR` opens the archive browser (or, without it installed, `info`).
+    `mocapterm DIR` opens the archive browser in a terminal (else, or for files, `info`).
     """
     ctx.meta["mocapterm.debug"] = debug
     warnings.showwarning = _show_warning
