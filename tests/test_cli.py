@@ -1,6 +1,7 @@
 """The core commands: info, convert, validate, plugins; one-line errors; --debug."""
 
 import json
+import os
 import subprocess
 import sys
 
@@ -53,6 +54,15 @@ def test_info_reports_bad_files_and_exits_1(tmp_path):
     assert "error" in data[1] and str(bad) in data[1]["error"]
 
 
+def test_info_table_prints_each_bad_file_as_one_error_line_on_stderr(tmp_path):
+    bad = tmp_path / ("a_rather_long_folder_name_" * 3) / "empty_take_with_a_long_name.trc"
+    bad.parent.mkdir()
+    bad.write_text("")
+    proc = mocapterm("info", REST, bad, env={**os.environ, "COLUMNS": "80"})
+    assert proc.returncode == 1 and "rest.bvh" in proc.stdout
+    assert proc.stderr == f"error: {bad}:1: empty file, expected a TRC header ('PathFileType ...')\n"
+
+
 def test_convert_round_trips_and_refuses_unknown_targets(tmp_path):
     out = tmp_path / "out.bvh"
     res = run("convert", REST, out)
@@ -100,21 +110,41 @@ def test_plugins_json_lists_builtins_and_what_they_register():
     assert data["failures"] == []
 
 
-def test_a_path_runs_the_default_command():
+def test_a_path_runs_the_default_command(tmp_path, monkeypatch):
+    from mocapterm import cli as cli_module
     from mocapterm.cli import MocaptermGroup
     import click
+    monkeypatch.setattr(cli_module, "_interactive", lambda: True)
     seen = []
     group = MocaptermGroup()
     group.add_command(click.Command("info", callback=lambda paths: seen.append(("info", paths)),
                                     params=[click.Argument(["paths"], nargs=-1)]))
-    CliRunner().invoke(group, ["some/dir"])
-    assert seen == [("info", ("some/dir",))]
+    CliRunner().invoke(group, [str(tmp_path)])
+    assert seen == [("info", (str(tmp_path),))]
     group.add_command(click.Command("open", callback=lambda paths: seen.append(("open", paths)),
                                     params=[click.Argument(["paths"], nargs=-1)]))
-    CliRunner().invoke(group, ["some/dir"])
+    CliRunner().invoke(group, [str(tmp_path)])
     CliRunner().invoke(group, [])
-    assert seen[1:] == [("open", ("some/dir",)), ("open", ())]
+    assert seen[1:] == [("open", (str(tmp_path),)), ("open", ())]
     assert cli.default_command() in ("open", "info")
+    # a file, several paths, or no terminal (a pipe, a script): the browser cannot help; info
+    CliRunner().invoke(group, [str(REST)])
+    CliRunner().invoke(group, [str(tmp_path), str(tmp_path)])
+    monkeypatch.setattr(cli_module, "_interactive", lambda: False)
+    CliRunner().invoke(group, [str(tmp_path)])
+    assert seen[3:] == [("info", (str(REST),)), ("info", (str(tmp_path),) * 2), ("info", (str(tmp_path),))]
+
+
+def test_ctrl_c_is_one_line_and_exit_status_130():
+    from mocapterm.cli import MocaptermGroup
+    import click
+
+    def interrupted():
+        raise KeyboardInterrupt
+    group = MocaptermGroup()
+    group.add_command(click.Command("long", callback=interrupted))
+    res = CliRunner().invoke(group, ["long"])
+    assert (res.exit_code, res.output) == (130, "error: interrupted\n")
 
 
 def test_help_and_version():

@@ -43,6 +43,27 @@ def test_compress_a_directory(corpus, tmp_path):
     assert sorted(p.name for p in out.iterdir()) == ["81_16.mcz", "90_10.mcz"]
 
 
+def test_walking_a_directory_leaves_marker_files_out(corpus, tmp_path):
+    src = tmp_path / "in"
+    src.mkdir()
+    (src / "81_16.acl.sjson").write_bytes((corpus / "acl" / "81_16.acl.sjson").read_bytes())
+    (src / "Knee.trc").write_bytes((corpus / "trc" / "Knee.trc").read_bytes())
+    out = tmp_path / "out"
+    out.mkdir()
+    r = run("compress", src, "-o", out, "--codec", "lossless")
+    assert r.exit_code == 0, r.output
+    assert [p.name for p in out.iterdir()] == ["81_16.mcz"]
+    r = run("report", src, "--codec", "lossless", "--json")
+    assert r.exit_code == 0, r.output
+    assert [row["path"] for row in json.loads(r.stdout)] == [str(src / "81_16.acl.sjson"), "TOTAL"]
+
+
+def test_compressing_a_marker_file_is_one_error_line(corpus, tmp_path):
+    r = run("compress", corpus / "trc" / "Knee.trc", "-o", tmp_path / "k.mcz")
+    assert r.exit_code == 1 and not (tmp_path / "k.mcz").exists()
+    assert r.output == f"error: {corpus / 'trc' / 'Knee.trc'}: holds markers, not a skeleton; codecs compress skeleton motion\n"
+
+
 def test_report_formats_and_totals(corpus, tmp_path):
     args = ["report", corpus / "acl" / "81_16.acl.sjson", corpus / "acl" / "90_10.acl.sjson",
             "--codec", "lossless", "--codec", "vbr", "--jobs", "2"]
@@ -69,6 +90,15 @@ def test_errors_are_one_line(corpus, tmp_path):
     assert not (tmp_path / "x.bvh").exists() and not (tmp_path / "y.mcz").exists()
 
 
+def test_a_parameter_no_codec_takes_is_refused(corpus, tmp_path):
+    src = corpus / "acl" / "81_16.acl.sjson"
+    r = run("compress", src, "-o", tmp_path / "x.mcz", "--param", "max_eror=0.1")
+    assert r.exit_code == 1 and not (tmp_path / "x.mcz").exists()
+    assert r.output == "error: --param max_eror=0.1: no codec of vbr takes max_eror\n"
+    r = run("report", src, "--codec", "lossless", "--codec", "vbr", "--param", "chunk_frames=32")
+    assert r.exit_code == 0, r.output   # a key some codec takes goes to those that take it
+
+
 def test_report_api_cancels(corpus):
     import threading
     from mocapterm.codecs.report import run_report
@@ -80,6 +110,27 @@ def test_report_api_cancels(corpus):
         cancel.set()
     rows = run_report([corpus / "acl"], ["lossless"], progress=progress, cancel=cancel)
     assert len(rows) == 1 and seen == [1]
+
+
+def test_report_interrupted_drops_the_queued_work(corpus, monkeypatch):
+    """Ctrl-C in a report of several workers: the queued files are cancelled, not run
+    to the end before the command can exit."""
+    import pytest
+    from concurrent.futures import ProcessPoolExecutor
+    from mocapterm.codecs import report
+    futures = []
+
+    class Pool(ProcessPoolExecutor):
+        def submit(self, *args, **kwargs):
+            futures.append(super().submit(*args, **kwargs))
+            return futures[-1]
+    monkeypatch.setattr(report, "ProcessPoolExecutor", Pool)
+
+    def progress(done, total, row):
+        raise KeyboardInterrupt
+    with pytest.raises(KeyboardInterrupt):
+        report.run_report([corpus / "acl"], ["lossless", "thesis"], progress=progress, jobs=2)
+    assert len(futures) >= 16 and sum(f.cancelled() for f in futures) >= len(futures) - 5
 
 
 def test_report_table_fits_80_columns(corpus, tmp_path, monkeypatch):

@@ -90,6 +90,40 @@ def test_transition_errors_are_one_line_and_leave_no_output(tmp_path):
     assert res.exit_code == 1 and "installed: " in res.output
 
 
+def test_a_report_in_a_missing_folder_fails_before_the_motion_is_written(tmp_path):
+    plan = tmp_path / "piece.toml"
+    plan.write_text(f'[[clip]]\npath = "{KICK}"\n\n[[clip]]\npath = "{BOW}"\n')
+    out, rep = tmp_path / "x.bvh", tmp_path / "missing" / "r.json"
+    for args in (["transition", KICK, BOW, "--window", "0.3s"], ["choreo", plan]):
+        res = run(*args, "-o", out, "--report", rep)
+        assert res.exit_code == 1 and res.output.endswith(f"error: {rep}: the directory {rep.parent} does not exist\n")
+        assert not out.exists()
+
+
+def test_unknown_foot_joints_are_one_line(tmp_path):
+    plan = tmp_path / "piece.toml"
+    plan.write_text(f'[options]\nfeet = ["Foot_L", "lFoot"]\n[[clip]]\npath = "{KICK}"\n[[clip]]\npath = "{BOW}"\n')
+    for args in (["transition", KICK, BOW, "--feet", "Foot_L,lFoot"], ["choreo", plan]):
+        res = run(*args, "-o", tmp_path / "x.bvh")
+        assert res.exit_code == 1 and "internal error" not in res.output
+        assert res.output.startswith("error: feet: no joint named 'lFoot' (joints: joint_Root, Hips, ")
+        assert not (tmp_path / "x.bvh").exists()
+
+
+def test_what_the_clips_of_a_plan_cannot_do_names_the_plan(tmp_path):
+    plan = tmp_path / "piece.toml"
+    plan.write_text(f'[[clip]]\npath = "{KICK}"\nout = "99s"\n[[clip]]\npath = "{BOW}"\n')
+    res = run("choreo", plan, "-o", tmp_path / "x.bvh")
+    assert res.exit_code == 1
+    assert res.output == f"error: {plan}: clip 1: out at 99 s is past the clip's end (11.9333 s)\n"
+
+
+def test_a_graph_without_transitions_under_the_threshold_says_so(tmp_path):
+    res = run("graph", "build", KICK, "--threshold", "1", "-o", tmp_path / "g.json")
+    assert res.exit_code == 1 and "nan" not in res.output
+    assert res.output == "error: no transition under 1 cm found: raise --threshold\n"
+
+
 def test_a_real_process_prints_no_traceback(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "mocapterm", "transition", str(KICK), str(SALSA[1]),
                            "-o", str(tmp_path / "x.bvh")], capture_output=True, text=True, timeout=120)

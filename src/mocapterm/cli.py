@@ -29,6 +29,10 @@ class UserError(click.ClickException):
         click.echo(f"error: {self.message}", err=True)
 
 
+def _interactive() -> bool:
+    return sys.stdin.isatty() and sys.stdout.isatty()
+
+
 class MocaptermGroup(click.Group):
     """Routes ``mocapterm PATH...`` to the default command and turns project errors into
     one-line messages."""
@@ -36,7 +40,7 @@ class MocaptermGroup(click.Group):
     def parse_args(self, ctx, args):
         first = next((a for a in args if not a.startswith("-")), None)
         if first is not None and first not in self.commands:
-            default = self.default_command()
+            default = self.default_command(args)
             if default:
                 i = args.index(first)
                 args = args[:i] + [default] + args[i:]
@@ -44,8 +48,12 @@ class MocaptermGroup(click.Group):
             args = list(args) + ["open"]
         return super().parse_args(ctx, args)
 
-    def default_command(self) -> str | None:
-        return next((c for c in DEFAULT_COMMANDS if c in self.commands), None)
+    def default_command(self, args=()) -> str | None:
+        """`open` for at most one folder in a terminal; else `info` (files, several paths,
+        or no terminal: the browser would wait for keys that never come)."""
+        paths = [a for a in args if not a.startswith("-")]
+        browse = _interactive() and len(paths) <= 1 and all(os.path.isdir(p) for p in paths)
+        return next((c for c in DEFAULT_COMMANDS if c in self.commands and (browse or c != "open")), None)
 
     def invoke(self, ctx):
         try:
@@ -54,9 +62,13 @@ class MocaptermGroup(click.Group):
             if ctx.meta.get("mocapterm.debug"):
                 raise
             raise UserError(str(exc)) from exc
-        except (click.ClickException, click.exceptions.Exit, click.exceptions.Abort, SystemExit,
-                KeyboardInterrupt):
+        except (click.ClickException, click.exceptions.Exit, click.exceptions.Abort, SystemExit):
             raise
+        except KeyboardInterrupt:   # Ctrl-C: outputs are atomic, so nothing partial is left
+            if ctx.meta.get("mocapterm.debug"):
+                raise
+            click.echo("error: interrupted", err=True)
+            sys.exit(130)
         except Exception as exc:  # a bug: still one line unless --debug
             if ctx.meta.get("mocapterm.debug"):
                 raise
@@ -78,7 +90,7 @@ def _show_warning(message, category, filename, lineno, file=None, line=None):
 def cli(ctx, debug):
     """Motion-capture archives in the terminal.
 
-    `mocapterm DIR` opens the archive browser (or, without it installed, `info`).
+    `mocapterm DIR` opens the archive browser in a terminal (else, or for files, `info`).
     """
     ctx.meta["mocapterm.debug"] = debug
     warnings.showwarning = _show_warning
@@ -147,9 +159,9 @@ def _print_info(results):
                count, r["units"]] + ([f"{r['height']:.3g}"] if wide else [])
         table.add_row(*row)
     console.print(table)
-    for r in results:
+    for r in results:   # one plain line each on stderr, never wrapped to the table's width
         if "error" in r:
-            console.print(f"[red]error[/red] {r['error']}", highlight=False)
+            click.echo(f"error: {r['error']}", err=True)
 
 
 def _display_path(path: str) -> str:

@@ -38,6 +38,8 @@ def parse_params(items, codec_names, max_error: str | None) -> dict:
             raise UsageError(f"--param expects key=value, got {item!r}")
         codec, dot, name = key.rpartition(".")
         targets = [codec] if dot else codec_names
+        if not dot and not any(name in get_codec(c).parameters for c in targets):
+            raise UsageError(f"--param {item}: no codec of {', '.join(targets)} takes {name}")
         for c in targets:
             if c not in out:
                 raise UsageError(f"--param {item}: codec {c!r} is not one of {', '.join(codec_names)}")
@@ -71,9 +73,8 @@ def _progress():
 def compress(inputs, output, codec_name, max_error, param_items, as_json, read_options):
     """Compress motion files into .mcz containers (directories are walked)."""
     import json
-    from .. import io
     from . import container, get_codec
-    from .report import report_files
+    from .report import load_skeleton, report_files
     codec = get_codec(codec_name)
     params = parse_params(param_items, [codec.name], max_error)[codec.name]
     files = report_files(inputs)
@@ -87,7 +88,7 @@ def compress(inputs, output, codec_name, max_error, param_items, as_json, read_o
         task = bar.add_task(f"compressing ({codec.name})", total=len(files))
         for f in files:
             target = output / (f.name.split(".")[0] + ".mcz") if to_dir else output
-            motion = io.load(f, **read_options)
+            motion = load_skeleton(f, **read_options)
             enc = container.write(target, motion, codec.name, params)
             raw = motion.n_joints * motion.n_frames * 40
             results.append({"input": str(f), "output": str(target), "codec": codec.name,

@@ -87,6 +87,8 @@ def _deliver(motion, output: Path, report: dict, seams: list[dict], title: str,
              report_path: Path | None, as_json: bool) -> None:
     """Write the motion and the report; print the JSON, or the seam table and a summary."""
     from .. import io
+    if report_path is not None and not report_path.absolute().parent.is_dir():   # before the motion
+        raise UsageError(f"{report_path}: the directory {report_path.parent} does not exist")
     io.save(motion, output)
     report["output"] = str(output)
     text = json.dumps(report, indent=2)
@@ -185,10 +187,14 @@ def choreo(plan_path, output, report_path, as_json):
     the seam metrics.
     """
     from .choreo import Plan, choreograph, load_clips
+    from .pairing import SynthesisError
     plan = Plan.load(plan_path)
-    clips = load_clips(plan)
-    with _progress("transitions", not as_json) as update:
-        motion, report = choreograph(plan, clips, progress=update)
+    try:   # what the plan asks that its clips cannot do: the error names the plan
+        clips = load_clips(plan)
+        with _progress("transitions", not as_json) as update:
+            motion, report = choreograph(plan, clips, progress=update)
+    except SynthesisError as exc:
+        raise SynthesisError(f"{plan_path}: {exc}") from None
     data = report.to_json()
     rows = [dict(s, seam=k + 1) for k, s in enumerate(data["transitions"])]
     _deliver(motion, output, data, rows, f"{plan_path.name}: {len(plan.clips)} clips, "

@@ -385,6 +385,8 @@ def build_graph(clips: list[Motion], paths: list[str], *, threshold_cm: float = 
     if max_jerk_ratio is not None:
         edges = smooth_transitions(nodes, edges, clips, fps, max_jerk_ratio)
     keep = largest_scc(len(nodes), [(e.src, e.dst) for e in edges])
+    if not found:
+        raise SynthesisError(f"no transition under {threshold_cm:g} cm found: raise --threshold")
     if len(keep) < 2:
         raise SynthesisError(f"no cycle of transitions under {threshold_cm:g} cm: raise --threshold "
                              f"(the cheapest transition found costs "
