@@ -82,12 +82,14 @@ class _Layout:
             words = np.frombuffer(raw, dtype=self.dtype, count=n)
         block = words.reshape(frames, self.frame_words)[:, :4 * self.points]
         block = block.reshape(frames, self.points, 4)
-        xyz = block[..., :3].astype(np.float64)
+        with np.errstate(invalid="ignore"):     # signalling NaNs in the data: gaps below
+            xyz = block[..., :3].astype(np.float64)
         if not self.is_float:
             xyz *= abs(self.scale)
         # The fourth word: camera mask and residual bytes; negative means "no sample".
         fourth = block[..., 3]
-        residual = fourth.astype(np.int32) if self.is_float else fourth
+        with np.errstate(invalid="ignore"):     # a NaN or huge word: cast to a gap, quietly
+            residual = np.where(np.isfinite(fourth), fourth, -1).astype(np.int32) if self.is_float else fourth
         # (x + y + z is not finite exactly when one of them is not: float32 sums cannot overflow)
         gap = (residual < 0) | ~np.isfinite(xyz[..., 0] + xyz[..., 1] + xyz[..., 2])
         xyz[gap] = np.nan
