@@ -113,7 +113,6 @@ class Probe:
         self.target = target                      # [F, J, 3, 3] the original's vertices
         self.origin = origin                      # [F, J, 3] the original's joint positions
         self.local = local                        # kind -> [F, J, C] (SCALE may be None)
-        self.bound = eps
         # A hair under the bound: the rounding of cached transforms (kept rigid moves add up
         # to ~1e-11 cm between refreshes on metre-scale takes) never tips a decode over.
         self._limit = eps * (1 - 1e-7)

@@ -25,7 +25,7 @@ import numpy as np
 from ..core import units as _units
 from .vbr_probe import Probe
 from .vbr_stream import MAX_OFFSET, chunk_bits
-from .vbr_tracks import ANIMATED, DEFAULT, ROTATION, SCALE, TRANSLATION, Quantized, Track, code_for_step
+from .vbr_tracks import ANIMATED, DEFAULT, TRANSLATION, Quantized, Track, code_for_step
 
 _ASCENT_DELTAS = (8, 4, 2, 1)
 
