@@ -135,6 +135,12 @@ def test_a_path_runs_the_default_command(tmp_path, monkeypatch):
     assert seen[3:] == [("info", (str(REST),)), ("info", (str(tmp_path),) * 2), ("info", (str(tmp_path),))]
 
 
+def test_open_without_a_terminal_is_one_error_line(tmp_path):
+    res = run("open", tmp_path, "--no-scan")
+    assert (res.exit_code, res.output) == (1, "error: open needs a terminal (stdin and stdout); "
+                                              f"for a listing: mocapterm info {tmp_path}\n")
+
+
 def test_ctrl_c_is_one_line_and_exit_status_130():
     from mocapterm.cli import MocaptermGroup
     import click

@@ -21,7 +21,11 @@ def open_command(archive, catalog, no_scan):
     The catalogue is brought up to date in the background as the library opens.
     Press ? for the keys, ctrl+p for the command palette, q to quit.
     """
+    import os
+    from ..errors import UsageError
     from .app import MocaptermApp
+    if not (os.isatty(0) and os.isatty(1)):   # else it waits for keys that never come
+        raise UsageError(f"open needs a terminal (stdin and stdout); for a listing: mocapterm info {archive}")
     MocaptermApp(archive, catalog, scan_on_start=not no_scan).run()
 
 
