@@ -232,3 +232,15 @@ def test_all_files_sniffs_whatever_the_extension(tmp_path, corpus_bvh):
     with Catalog(root / ".mocapterm" / "catalog.sqlite") as cat:
         assert [(c.path, c.format) for c in cat.search("")] == [("take_without_extension", "bvh")]
     assert report.errors == 0
+
+
+def test_an_archive_moves_with_its_catalogue(tmp_path, corpus):
+    """The default catalogue lives in the archive: moved together, it scans and finds the
+    files at their new place (docs/library.md)."""
+    root = _archive(tmp_path, [corpus / "bvh" / "rest.bvh"])
+    scan(root, workers=1)
+    moved = root.rename(tmp_path / "moved")
+    report = scan(moved, workers=1)
+    assert (report.found, report.new, report.deleted) == (1, 0, 0)
+    with Catalog(moved / ".mocapterm" / "catalog.sqlite") as cat:
+        assert cat.root == moved.resolve() and cat.absolute("set0/rest.bvh") == moved.resolve() / "set0" / "rest.bvh"

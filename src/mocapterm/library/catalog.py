@@ -154,6 +154,11 @@ class Catalog:
 
     def _bind_root(self, root) -> Path:
         stored = self.get_meta("root")
+        here = self.path.resolve().parent
+        home = here.parent if here.name == CATALOG_DIR else None   # a catalogue inside its archive
+        if stored and home and Path(stored) != home and (root is None or Path(root).resolve() == home):
+            self.set_meta("root", str(home))   # the archive moved, its catalogue with it
+            stored = str(home)
         if root is None:
             if stored is None:
                 return self.path.parent.parent
