@@ -141,6 +141,21 @@ def test_open_without_a_terminal_is_one_error_line(tmp_path):
                                               f"for a listing: mocapterm info {tmp_path}\n")
 
 
+def test_an_output_that_cannot_be_created_is_one_error_line(tmp_path, monkeypatch):
+    import tempfile
+
+    def refuse(*args, **kwargs):
+        raise PermissionError(13, "Permission denied")
+    monkeypatch.setattr(tempfile, "mkstemp", refuse)
+    res = run("convert", REST, tmp_path / "x.bvh")
+    assert (res.exit_code, res.output) == (1, f"error: {tmp_path / 'x.bvh'}: cannot write here: Permission denied\n")
+
+
+def test_an_unknown_unit_is_one_error_line():
+    res = run("info", REST, "--units", "parsecs")
+    assert res.exit_code == 1 and res.output.startswith("error: unknown length unit 'parsecs' (expected one of m,")
+
+
 def test_ctrl_c_is_one_line_and_exit_status_130():
     from mocapterm.cli import MocaptermGroup
     import click

@@ -117,6 +117,11 @@ def info(paths, as_json, format_name, units, read_options):
     """
     from . import io
     from .core import units as _units
+    from .errors import UsageError
+    try:
+        units = _units.canonical(units) if units else None
+    except ValueError as exc:   # before any file: the option is wrong, not the files
+        raise UsageError(str(exc)) from None
     results, bad = [], False
     for path in _expand(paths):
         try:
@@ -124,7 +129,7 @@ def info(paths, as_json, format_name, units, read_options):
                 warnings.simplefilter("ignore", MocaptermWarning)
                 meta = io.info(path, format_name, **read_options)
             if units:
-                meta.units = _units.canonical(units)
+                meta.units = units
             results.append(meta.to_json())
         except MocaptermError as exc:
             bad = True

@@ -207,7 +207,10 @@ def atomic_output(path: str | os.PathLike):
     directory = path.parent if str(path.parent) else Path(".")
     if not directory.is_dir():
         raise UsageError(f"{path}: the directory {directory} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
+    except OSError as exc:   # a read-only or special folder
+        raise UsageError(f"{path}: cannot write here: {exc.strerror or exc}") from None
     os.close(fd)
     try:
         yield Path(tmp)
