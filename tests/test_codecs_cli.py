@@ -99,6 +99,13 @@ def test_a_parameter_no_codec_takes_is_refused(corpus, tmp_path):
     assert r.exit_code == 0, r.output   # a key some codec takes goes to those that take it
 
 
+def test_decompress_refuses_negative_frames(corpus, tmp_path):
+    assert run("compress", corpus / "acl" / "90_10.acl.sjson", "-o", tmp_path / "c.mcz").exit_code == 0
+    r = run("decompress", tmp_path / "c.mcz", "-o", tmp_path / "x.bvh", "--frames", "-5:2")
+    assert r.exit_code == 1 and r.output == "error: --frames expects START:STOP of frames from 0, got '-5:2'\n"
+    assert not (tmp_path / "x.bvh").exists()
+
+
 def test_report_api_cancels(corpus):
     import threading
     from mocapterm.codecs.report import run_report

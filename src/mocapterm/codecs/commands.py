@@ -119,6 +119,8 @@ def decompress(source, output, to_format, frames):
             start, stop = int(a or 0), int(b) if b else f.n_frames
         except ValueError:
             raise UsageError(f"--frames expects START:STOP, got {frames!r}") from None
+        if start < 0 or stop < 0:   # not Python's from-the-end: a clamp to 0 hid the mistake
+            raise UsageError(f"--frames expects START:STOP of frames from 0, got {frames!r}")
         motion = f.read_frames(start, stop)
     else:
         motion = f.read_all()
