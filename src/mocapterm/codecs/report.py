@@ -167,7 +167,7 @@ def run_report(paths, codecs, params: dict | None = None, *, progress=None, canc
                 break
             finished(i, measure(*task))
     else:
-        pool = ProcessPoolExecutor(max_workers=jobs)
+        pool, pending = ProcessPoolExecutor(max_workers=jobs), {}
         try:
             pending = {pool.submit(measure, *t): i for i, t in enumerate(tasks)}
             while pending:
@@ -176,12 +176,15 @@ def run_report(paths, codecs, params: dict | None = None, *, progress=None, canc
                     finished(pending.pop(fut), fut.result())
                 if cancel is not None and cancel.is_set():
                     break
-        except BaseException:   # Ctrl-C or an error: stop the workers, or exit waits for them
-            for process in list((pool._processes or {}).values()):
+        except BaseException:   # Ctrl-C or an error: drop the queue, stop the workers (exit waits for them)
+            workers = list((pool._processes or {}).values())
+            pool.shutdown(wait=False, cancel_futures=True)
+            for process in workers:
                 process.terminate()
             raise
-        finally:   # on cancel too the queued files are dropped, not run
-            pool.shutdown(wait=not pending, cancel_futures=True)
+        for fut in pending:   # cancelled: the queued files are dropped, not run
+            fut.cancel()
+        pool.shutdown(wait=not pending)
     return [r for r in rows if r is not None]
 
 
