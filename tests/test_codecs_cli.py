@@ -43,6 +43,21 @@ def test_compress_a_directory(corpus, tmp_path):
     assert sorted(p.name for p in out.iterdir()) == ["81_16.mcz", "90_10.mcz"]
 
 
+def test_compress_keeps_the_folders_and_never_writes_two_files_to_one(corpus, tmp_path):
+    src, out = tmp_path / "in", tmp_path / "out"
+    for folder in ("a", "b"):
+        (src / folder).mkdir(parents=True)
+        (src / folder / "x.acl.sjson").write_bytes((corpus / "acl" / "81_16.acl.sjson").read_bytes())
+    out.mkdir()
+    r = run("compress", src, "-o", out, "--codec", "lossless")
+    assert r.exit_code == 0, r.output
+    assert sorted(p.relative_to(out).as_posix() for p in out.rglob("*.mcz")) == ["a/x.mcz", "b/x.mcz"]
+    (src / "a" / "x.bvh").write_bytes((corpus / "bvh" / "rest.bvh").read_bytes())
+    r = run("compress", src, "-o", tmp_path, "--codec", "lossless")
+    assert r.exit_code == 1 and "would both be written to" in r.output and r.output.count("\n") == 1
+    assert not (tmp_path / "a").exists()
+
+
 def test_walking_a_directory_leaves_marker_files_out(corpus, tmp_path):
     src = tmp_path / "in"
     src.mkdir()
@@ -137,7 +152,8 @@ def test_report_interrupted_drops_the_queued_work(corpus, monkeypatch):
         raise KeyboardInterrupt
     with pytest.raises(KeyboardInterrupt):
         report.run_report([corpus / "acl"], ["lossless", "thesis"], progress=progress, jobs=2)
-    assert len(futures) >= 16 and sum(f.cancelled() for f in futures) >= len(futures) - 5
+    measured = [f for f in futures if f.done() and not f.cancelled() and f.exception() is None]
+    assert len(futures) >= 16 and len(measured) <= 6   # 2 running, 3 in the workers' queue, 1 done
 
 
 def test_report_table_fits_80_columns(corpus, tmp_path, monkeypatch):

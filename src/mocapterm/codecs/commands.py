@@ -83,11 +83,13 @@ def compress(inputs, output, codec_name, max_error, param_items, as_json, read_o
     to_dir = output.is_dir() or len(files) > 1 or any(p.is_dir() for p in inputs)
     if to_dir and not output.is_dir():
         raise UsageError(f"{output}: several inputs need an existing output directory")
+    targets = _targets(inputs, files, output) if to_dir else {files[0]: output}
     results = []
     with _progress() as bar:
         task = bar.add_task(f"compressing ({codec.name})", total=len(files))
         for f in files:
-            target = output / (f.name.split(".")[0] + ".mcz") if to_dir else output
+            target = targets[f]
+            target.parent.mkdir(parents=True, exist_ok=True)
             motion = load_skeleton(f, **read_options)
             enc = container.write(target, motion, codec.name, params)
             raw = motion.n_joints * motion.n_frames * 40
@@ -100,6 +102,22 @@ def compress(inputs, output, codec_name, max_error, param_items, as_json, read_o
                            f"({results[-1]['ratio_acl']:.1f}:1 on ACL's basis)", err=True)
     if as_json:
         click.echo(json.dumps(results, indent=2))
+
+
+def _targets(inputs, files, output: Path) -> dict:
+    """Each file's .mcz in ``output``, in the folders it had under a directory named; two
+    files that would share one are refused before anything is written."""
+    dirs = [p for p in inputs if p.is_dir()]
+    out, seen = {}, {}
+    for f in files:
+        base = next((d for d in dirs if f.is_relative_to(d)), None)
+        folder = f.parent.relative_to(base) if base is not None else Path()
+        target = output / folder / (f.name.split(".")[0] + ".mcz")
+        if target in seen:
+            raise UsageError(f"{seen[target]} and {f} would both be written to {target}; "
+                             "compress them apart")
+        out[f], seen[target] = target, f
+    return out
 
 
 @click.command()
