@@ -126,3 +126,18 @@ def test_a_bad_file_is_one_line_from_a_real_process(tmp_path):
     assert res.returncode == 1
     assert res.stderr.count("\n") == 1 and res.stderr.startswith(f"error: {bad}")
     assert not (tmp_path / "x.png").exists()
+
+
+def test_a_gif_interrupted_is_one_line_and_leaves_no_file(tmp_path, monkeypatch):
+    from mocapterm.render import command
+    drawn = []
+
+    def picture(*args):
+        if drawn:
+            raise KeyboardInterrupt
+        drawn.append(1)
+        return np.zeros((12, 16, 3), np.uint8)
+    monkeypatch.setattr(command, "_picture", picture)
+    res = run("preview", WALK, "--gif", tmp_path / "a.gif", "--size", "16x12")
+    assert (res.exit_code, res.output) == (130, "error: interrupted\n")
+    assert not list(tmp_path.iterdir())

@@ -181,7 +181,8 @@ def _write_gif(path: Path, renderer, scene, spec, pixels, trail, label, fps, fro
     from ..io import atomic_output
     frames, fps = _gif_frames(scene, fps, from_s, to_s)
     camera = spec.camera(scene, pixels, frame=int(frames[0]))
-    with Progress(transient=True, console=_stderr_console()) as progress:
+    console = _stderr_console()   # no bar (nor its closing newline) where stderr is no terminal
+    with Progress(transient=True, console=console, disable=not console.is_terminal) as progress:
         task = progress.add_task(f"GIF {path.name}", total=len(frames))
 
         def pictures():
