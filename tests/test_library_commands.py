@@ -92,3 +92,13 @@ def test_catalog_option_and_env(archive, tmp_path, monkeypatch):
     assert len(json.loads(run("search", "bvh", "--json").output)) == 3
     run("tag", archive / "broken.bvh", "--add", "fixme")
     assert json.loads(run("search", "tag:fixme", "--json").output)[0]["path"] == "broken.bvh"
+
+
+def test_the_scan_hint_names_the_catalogue_so_it_runs_from_anywhere(archive, tmp_path, monkeypatch):
+    catalog = tmp_path / "elsewhere.sqlite"
+    out = run("scan", archive, "--catalog", catalog, "--workers", "1").output
+    hint = out.splitlines()[-1].strip()
+    assert hint == f"list them with: mocapterm search --catalog {catalog} has:error"
+    monkeypatch.chdir(tmp_path)
+    broken = json.loads(run(*hint.split()[4:], "--json").output)
+    assert [c["path"] for c in broken] == ["broken.bvh"]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shlex
 import sys
 from pathlib import Path
 
@@ -39,7 +40,7 @@ def scan(directory, catalog, workers, validate, full, all_files, as_json):
                    f"deleted; {report.errors} with errors ({report.elapsed_s:.2f} s) -> {report.catalog}",
                    err=True)
         if report.errors:
-            click.echo("  list them with: mocapterm search has:error", err=True)
+            click.echo(f"  list them with: mocapterm search --catalog {shlex.quote(str(report.catalog))} has:error", err=True)
     if report.interrupted:
         click.echo("interrupted: what was read is kept; run the scan again to resume", err=True)
         sys.exit(130)
