@@ -243,6 +243,14 @@ def test_not_a_c3d_file(tmp_path):
     assert e.value.offset == 1
 
 
+def test_a_file_cut_in_its_header_says_so(corpus, tmp_path):
+    p = tmp_path / "cut.c3d"
+    p.write_bytes((corpus / "c3d" / "sample01__Eb015pr.c3d").read_bytes()[:300])
+    with pytest.raises(FormatError) as e:
+        read_c3d(p)
+    assert str(e.value) == f"{p}: byte 300: truncated: the file ends inside the 512-byte C3D header"
+
+
 def test_truncated_data_reads_what_is_there(corpus, tmp_path):
     raw = (corpus / "c3d" / "sample01__Eb015pr.c3d").read_bytes()
     short = tmp_path / "short.c3d"

@@ -146,6 +146,9 @@ class C3DParameters:
 def read_parameters(f, path, size: int) -> C3DParameters:
     """Header and parameter section of an open C3D file of `size` bytes."""
     head = f.read(BLOCK)
+    if 2 <= len(head) < BLOCK and head[1] == C3D_KEY:
+        raise FormatError(path, f"truncated: the file ends inside the {BLOCK}-byte C3D header",
+                          offset=len(head))
     if len(head) < BLOCK or head[1] != C3D_KEY:
         raise FormatError(path, f"not a C3D file: expected a {BLOCK}-byte header whose byte 1 "
                                 f"is 0x{C3D_KEY:02x}", offset=1 if len(head) > 1 else 0)
