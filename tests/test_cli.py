@@ -146,7 +146,7 @@ def test_an_output_that_cannot_be_created_is_one_error_line(tmp_path, monkeypatc
 
     def refuse(*args, **kwargs):
         raise PermissionError(13, "Permission denied")
-    monkeypatch.setattr(tempfile, "mkstemp", refuse)
+    monkeypatch.setattr(tempfile, "mkdtemp", refuse)
     res = run("convert", REST, tmp_path / "x.bvh")
     assert (res.exit_code, res.output) == (1, f"error: {tmp_path / 'x.bvh'}: cannot write here: Permission denied\n")
 

@@ -159,3 +159,16 @@ def test_an_option_the_format_does_not_take_is_refused(corpus):
 def test_motion_reading_commands_take_read_options(command):
     text = run(command, "--help").output
     assert "--read-option KEY=VALUE" in text and "--asf" in text
+
+
+def test_a_written_file_carries_its_own_name_and_errors_name_the_target(corpus, tmp_path):
+    """Writers get a temporary path; what they put in the file or in an error is the
+    target's name, never the temporary one."""
+    out = tmp_path / "knee.trc"
+    assert CliRunner().invoke(cli, ["convert", str(corpus / "trc" / "Knee.trc"), str(out)]).exit_code == 0
+    assert out.read_text().splitlines()[0] == "PathFileType\t4\t(X/Y/Z)\tknee.trc"
+    empty = io.load(corpus / "trc" / "Knee.trc").slice(0, 0)
+    with pytest.raises(MocaptermError) as e:
+        io.save(empty, tmp_path / "none.c3d")
+    assert str(e.value).startswith(f"{tmp_path / 'none.c3d'}: ") and ".tmp" not in str(e.value)
+    assert [p.name for p in tmp_path.iterdir()] == ["knee.trc"]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import shutil
 import tempfile
 import warnings
 from pathlib import Path
@@ -196,30 +197,36 @@ def save(data: Motion | Markers, path: str | os.PathLike, format: str | FormatPl
     if not fmt.can_write or kind not in fmt.writes:
         raise UsageError(f"{path}: format {fmt.name} does not write {kind} data")
     with atomic_output(path) as tmp:
-        fmt.write(data, tmp, **options)
+        try:
+            fmt.write(data, tmp, **options)
+        except FormatError as exc:   # the writer saw the temporary name; the user knows the target
+            if exc.path != os.fspath(tmp):
+                raise
+            raise FormatError(path, exc.message, line=exc.line, offset=exc.offset) from None
     return fmt
 
 
 @contextlib.contextmanager
 def atomic_output(path: str | os.PathLike):
-    """Yield a temporary path beside `path`; on success rename it into place, else remove it."""
+    """Yield a temporary path beside `path`; on success rename it into place, else remove it.
+
+    The temporary file has the target's own name, in a hidden folder beside it, so a
+    writer that records its file's name (TRC's header) records the right one."""
     path = Path(path)
     directory = path.parent if str(path.parent) else Path(".")
     if not directory.is_dir():
         raise UsageError(f"{path}: the directory {directory} does not exist")
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
+        folder = tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
     except OSError as exc:   # a read-only or special folder
         raise UsageError(f"{path}: cannot write here: {exc.strerror or exc}") from None
-    os.close(fd)
+    tmp = Path(folder) / path.name
     try:
-        yield Path(tmp)
-        os.chmod(tmp, _new_file_mode(path))   # mkstemp makes 0600; a saved file is an ordinary file
+        yield tmp
+        os.chmod(tmp, _new_file_mode(path))   # a saved file is an ordinary file
         os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
 
 
 def _new_file_mode(path: Path) -> int:
