@@ -273,3 +273,10 @@ def test_names_line_without_frame_or_markers_is_refused(corpus, tmp_path):
     with pytest.raises(FormatError) as e:
         read_trc(_write(tmp_path, newline.join(lines)))
     assert e.value.line == 4 and "'Frame#'" in e.value.message
+
+
+def test_markers_without_frames_write_and_read_back(corpus, tmp_path):
+    empty = io.load(corpus / "trc" / "Knee.trc").slice(0, 0)
+    io.save(empty, tmp_path / "none.trc")
+    back = io.load(tmp_path / "none.trc")
+    assert back.n_frames == 0 and back.names == empty.names

@@ -141,3 +141,11 @@ def test_a_gif_interrupted_is_one_line_and_leaves_no_file(tmp_path, monkeypatch)
     res = run("preview", WALK, "--gif", tmp_path / "a.gif", "--size", "16x12")
     assert (res.exit_code, res.output) == (130, "error: interrupted\n")
     assert not list(tmp_path.iterdir())
+
+
+def test_a_clip_without_frames_is_one_error_line(tmp_path):
+    text = (CORPUS / "bvh" / "walk-cycle.bvh").read_text()
+    clip = tmp_path / "none.bvh"
+    clip.write_text(text[:text.index("Frames:")] + "Frames: 0\nFrame Time: 0.04\n")
+    res = run("preview", clip, "--png", tmp_path / "x.png")
+    assert (res.exit_code, res.output) == (1, f"error: {clip}: the file has no frames to show\n")

@@ -352,7 +352,7 @@ def write_trc(markers: Markers, path: str | os.PathLike, precision: int | None =
     table = np.empty((n_frames, 2 + 3 * n_markers))
     table[:, 0] = first + np.arange(n_frames)
     table[:, 1] = np.arange(n_frames) / markers.fps
-    table[:, 2:] = pos.reshape(n_frames, -1)
+    table[:, 2:] = pos.reshape(n_frames, 3 * n_markers)
     row = "\t".join(["%d"] + [f"%.{decimals}f"] * (table.shape[1] - 1))
     with open(path, "w", encoding="utf-8", newline="\n") as f:
         f.write("\n".join(header) + "\n")

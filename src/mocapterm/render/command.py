@@ -68,6 +68,8 @@ def preview(file, frame_index, time_s, size, camera_text, follow, trail, sticks,
     if play and not (os.isatty(0) and os.isatty(1)):
         raise UsageError("--play needs a terminal (stdin and stdout)")
     data = io.load(file, format_name, **read_options)
+    if data.n_frames == 0:   # before the scene, which needs a frame to place the figure
+        raise UsageError(f"{file}: the file has no frames to show")
     scene = _scene(data, sticks)
     index = _frame(scene, frame_index, time_s)
     trail_index = _trail(scene, trail)
