@@ -156,6 +156,21 @@ def test_an_unknown_unit_is_one_error_line():
     assert res.exit_code == 1 and res.output.startswith("error: unknown length unit 'parsecs' (expected one of m,")
 
 
+def test_a_pipe_is_never_read(tmp_path):
+    """A FIFO named like a motion file would block a reader for ever: walks skip it, and
+    naming it is one error line."""
+    os.mkfifo(tmp_path / "pipe.bvh")
+    (tmp_path / "rest.bvh").write_bytes(REST.read_bytes())
+    for args, code in ((["validate", tmp_path], 0), (["info", "--json", tmp_path], 0),
+                       (["info", tmp_path / "pipe.bvh"], 1), (["convert", tmp_path / "pipe.bvh", tmp_path / "x.trc", "--from", "bvh"], 1)):
+        proc = subprocess.run([sys.executable, "-m", "mocapterm", *map(str, args)],
+                              capture_output=True, text=True, timeout=20)
+        assert proc.returncode == code, (args, proc.stderr)
+        if code:
+            assert proc.stderr.endswith(f"error: {tmp_path / 'pipe.bvh'}: not a regular file (a pipe or a device), expected a motion file\n")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["pipe.bvh", "rest.bvh"]
+
+
 def test_ctrl_c_is_one_line_and_exit_status_130():
     from mocapterm.cli import MocaptermGroup
     import click

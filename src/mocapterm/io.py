@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import os
 import shutil
+import stat
 import tempfile
 import warnings
 from pathlib import Path
@@ -85,7 +86,18 @@ def read_head(path: Path) -> bytes:
 
 
 def _resolve(path, format: str | FormatPlugin | None) -> FormatPlugin:
+    _refuse_special_file(path)
     return format_named(format) if format else detect(path)
+
+
+def _refuse_special_file(path) -> None:
+    """A pipe or a device would block a reader for ever (or never end)."""
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return   # missing or unreadable: the reader says so
+    if not (stat.S_ISREG(mode) or stat.S_ISDIR(mode)):
+        raise FormatError(path, "not a regular file (a pipe or a device), expected a motion file")
 
 
 def load(path: str | os.PathLike, format: str | FormatPlugin | None = None, *, units: str | None = None,
@@ -264,6 +276,7 @@ def iter_motion_files(paths) -> "list[Path]":
         for root, dirs, files in os.walk(p):
             dirs[:] = sorted(d for d in dirs if not d.startswith("."))
             for name in sorted(files):
-                if not name.startswith(".") and any(s in exts for s in _suffixes(Path(name))):
+                if (not name.startswith(".") and any(s in exts for s in _suffixes(Path(name)))
+                        and os.path.isfile(os.path.join(root, name))):   # no pipes, devices
                     out.append(Path(root) / name)
     return out
