@@ -116,6 +116,9 @@ def test_what_the_clips_of_a_plan_cannot_do_names_the_plan(tmp_path):
     res = run("choreo", plan, "-o", tmp_path / "x.bvh")
     assert res.exit_code == 1
     assert res.output == f"error: {plan}: clip 1: out at 99 s is past the clip's end (11.9333 s)\n"
+    plan.write_text(f'[[clip]]\npath = "{tmp_path / "gone.bvh"}"\n[[clip]]\npath = "{BOW}"\n')
+    res = run("choreo", plan, "-o", tmp_path / "x.bvh")
+    assert res.output == f"error: {plan}: clip 1: no such file {tmp_path / 'gone.bvh'}\n"   # named once
 
 
 def test_a_graph_without_transitions_under_the_threshold_says_so(tmp_path):

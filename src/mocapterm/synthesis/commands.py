@@ -194,6 +194,8 @@ def choreo(plan_path, output, report_path, as_json):
         with _progress("transitions", not as_json) as update:
             motion, report = choreograph(plan, clips, progress=update)
     except SynthesisError as exc:
+        if str(exc).startswith(f"{plan_path}:"):
+            raise
         raise SynthesisError(f"{plan_path}: {exc}") from None
     data = report.to_json()
     rows = [dict(s, seam=k + 1) for k, s in enumerate(data["transitions"])]
