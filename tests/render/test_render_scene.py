@@ -75,3 +75,14 @@ def test_to_y_up_is_a_rotation_taking_up_to_y(up):
 @pytest.mark.parametrize("x, want", [(42.5, 50), (0.3, 0.5), (7, 10), (1.0, 1.0), (0.0, 1.0), (float("nan"), 1.0)])
 def test_grid_spacing(x, want):
     assert nice_spacing(x) == pytest.approx(want)
+
+
+def test_a_clip_without_frames_makes_an_empty_scene():
+    """The browser builds the scene of any clip it lists; one of no frames must not crash
+    it (the skeleton's end sites still count as points)."""
+    import mocapterm
+    from mocapterm.render import Scene
+    from ..conftest import CORPUS
+    motion = mocapterm.load(CORPUS / "bvh" / "walk-cycle.bvh").slice(0, 0)
+    scene = Scene.from_data(motion)
+    assert scene.n_frames == 0 and len(scene.point_radius) == motion.n_joints + len(motion.skeleton.end_sites)

@@ -137,7 +137,7 @@ class Scene:
         joint_sides = _sides.sides(sk.names)
         sides = np.concatenate([joint_sides, joint_sides[end_joint]])
         parent = np.concatenate([sk.parents, end_joint])
-        link_r, point_r = _skeleton_radii(len(points[0]) if len(points) else sk.n_joints,
+        link_r, point_r = _skeleton_radii(points.shape[1],
                                           links, lengths, size, sk.n_joints)
         root = _trajectory_joint(motion, points, size)
         return cls(points, links, point_r, link_r, sides, motion.fps, "skeleton",
