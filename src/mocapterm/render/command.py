@@ -68,6 +68,8 @@ def preview(file, frame_index, time_s, size, camera_text, follow, trail, sticks,
     if play and not (os.isatty(0) and os.isatty(1)):
         raise UsageError("--play needs a terminal (stdin and stdout)")
     data = io.load(file, format_name, **read_options)
+    if data.n_frames == 0:   # before the scene, which needs a frame to place the figure
+        raise UsageError(f"{file}: the file has no frames to show")
     scene = _scene(data, sticks)
     index = _frame(scene, frame_index, time_s)
     trail_index = _trail(scene, trail)
@@ -181,7 +183,8 @@ def _write_gif(path: Path, renderer, scene, spec, pixels, trail, label, fps, fro
     from ..io import atomic_output
     frames, fps = _gif_frames(scene, fps, from_s, to_s)
     camera = spec.camera(scene, pixels, frame=int(frames[0]))
-    with Progress(transient=True, console=_stderr_console()) as progress:
+    console = _stderr_console()   # no bar (nor its closing newline) where stderr is no terminal
+    with Progress(transient=True, console=console, disable=not console.is_terminal) as progress:
         task = progress.add_task(f"GIF {path.name}", total=len(frames))
 
         def pictures():
