@@ -23,13 +23,23 @@ The API the commands (and the TUI, from a worker thread) use:
 
 Methods are Synthesizer plugins (base.py): crossfade, linear, inertialize, cut built in.
 Everything here is pure computation (no terminal output), so it runs in any thread.
+
+Names are imported on first use, so loading the built-in plugin (every CLI start) stays cheap.
 """
 
-from .base import Synthesizer, get_synthesizer, synthesizer_names
-from .pairing import SynthesisError
-from .search import Candidate, find_transitions
-from .judge import SeamReport
-from .transition import compare_methods, make_transition
+import importlib
 
-__all__ = ["Candidate", "SeamReport", "SynthesisError", "Synthesizer", "compare_methods",
-           "find_transitions", "get_synthesizer", "make_transition", "synthesizer_names"]
+_EXPORTS = {
+    "Synthesizer": ".base", "get_synthesizer": ".base", "synthesizer_names": ".base",
+    "SynthesisError": ".pairing", "Candidate": ".search", "find_transitions": ".search",
+    "SeamReport": ".judge", "compare_methods": ".transition", "make_transition": ".transition",
+}
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name):
+    if name not in _EXPORTS:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(_EXPORTS[name], __name__), name)
+    globals()[name] = value
+    return value
