@@ -17,11 +17,10 @@ import os
 import re
 import traceback
 from dataclasses import dataclass, field
-from importlib import metadata
 
 import pluggy
 
-from . import hookspecs
+from . import discovery, hookspecs
 
 ENTRY_POINT_GROUP = "mocapterm"
 LOAD_ENV = "MOCAPTERM_LOAD_PLUGINS"
@@ -123,6 +122,9 @@ class Plugins:
 
     def _load_entry_points(self) -> None:
         allow = env_list(LOAD_ENV)
+        if allow == [] or not discovery.may_declare(ENTRY_POINT_GROUP):
+            return    # nothing could load: spare the start-up importlib.metadata's scan
+        from importlib import metadata
         seen: dict[str, str] = {}
         for ep in sorted(metadata.entry_points(group=ENTRY_POINT_GROUP), key=lambda e: e.name):
             dist = getattr(ep, "dist", None)
