@@ -102,3 +102,13 @@ def test_the_scan_hint_names_the_catalogue_so_it_runs_from_anywhere(archive, tmp
     monkeypatch.chdir(tmp_path)
     broken = json.loads(run(*hint.split()[4:], "--json").output)
     assert [c["path"] for c in broken] == ["broken.bvh"]
+
+
+def test_note_refuses_text_and_clear_together(archive, tmp_path):
+    catalog = tmp_path / "c.sqlite"
+    run("scan", archive, "--catalog", catalog, "--workers", "1")
+    clip = archive / "xia_angry_walk.bvh"
+    run("note", clip, "kept", "--catalog", catalog)
+    res = run("note", clip, "new text", "--clear", "--catalog", catalog, ok=False)
+    assert (res.exit_code, res.output) == (1, "error: note: give TEXT or --clear, not both\n")
+    assert run("note", clip, "--catalog", catalog).output == "kept\n"

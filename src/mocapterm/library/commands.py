@@ -163,7 +163,10 @@ def tag(paths, add, remove, catalog, as_json):
 @_CATALOG_OPTION
 def note(path, text, clear, catalog):
     """Set the note of a catalogued clip to TEXT; without TEXT, print it."""
+    from ..errors import UsageError
     from .catalog import open_catalog
+    if clear and text is not None:   # which one was meant cannot be guessed
+        raise UsageError("note: give TEXT or --clear, not both")
     with open_catalog(catalog, path) as cat:
         rel = cat.relative(path)
         if clear or text is not None:
