@@ -127,6 +127,13 @@ def test_a_graph_without_transitions_under_the_threshold_says_so(tmp_path):
     assert res.output == "error: no transition under 1 cm found: raise --threshold\n"
 
 
+def test_a_graph_file_missing_a_key_names_the_key(tmp_path):
+    g = tmp_path / "g.json"
+    g.write_text('{"format": "mocapterm-motion-graph", "version": 1}')
+    res = run("graph", "walk", g, "--seconds", "1", "-o", tmp_path / "w.bvh")
+    assert res.output == f"error: {g}: not a mocapterm-motion-graph file: the key 'fps' is missing\n"
+
+
 def test_a_real_process_prints_no_traceback(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "mocapterm", "transition", str(KICK), str(SALSA[1]),
                            "-o", str(tmp_path / "x.bvh")], capture_output=True, text=True, timeout=120)

@@ -131,7 +131,9 @@ class MotionGraph:
             raise FormatError(path, f"cannot read: {exc.strerror or exc}") from None
         try:
             return _parse_graph(data, path.parent)
-        except (KeyError, TypeError, ValueError, OverflowError) as exc:
+        except KeyError as exc:
+            raise FormatError(path, f"not a {FORMAT} file: the key {exc} is missing") from None
+        except (TypeError, ValueError, OverflowError) as exc:
             raise FormatError(path, f"not a {FORMAT} file: {type(exc).__name__}: {exc}") from None
         except SynthesisError as exc:
             raise FormatError(path, str(exc)) from None
