@@ -112,3 +112,11 @@ def test_note_refuses_text_and_clear_together(archive, tmp_path):
     res = run("note", clip, "new text", "--clear", "--catalog", catalog, ok=False)
     assert (res.exit_code, res.output) == (1, "error: note: give TEXT or --clear, not both\n")
     assert run("note", clip, "--catalog", catalog).output == "kept\n"
+
+
+def test_tagging_a_folder_without_clips_says_so(archive, tmp_path):
+    catalog = tmp_path / "c.sqlite"
+    run("scan", archive, "--catalog", catalog, "--workers", "1")
+    (archive / "empty").mkdir()
+    res = run("tag", archive / "empty", "--add", "x", "--catalog", catalog, ok=False)
+    assert (res.exit_code, res.output) == (1, f"error: {archive / 'empty'}: no catalogued clips under this folder\n")

@@ -131,7 +131,11 @@ def _targets(cat, paths) -> list[str]:
     for p in paths:
         rel = cat.relative(p)
         if Path(p).is_dir():
-            out += cat.clips_under(rel)
+            under = cat.clips_under(rel)
+            if not under:   # else a tag given to nothing passes silently
+                from ..errors import UsageError
+                raise UsageError(f"{p}: no catalogued clips under this folder")
+            out += under
         else:
             out.append(rel)
     return out
