@@ -131,7 +131,11 @@ def _targets(cat, paths) -> list[str]:
     for p in paths:
         rel = cat.relative(p)
         if Path(p).is_dir():
-            out += cat.clips_under(rel)
+            under = cat.clips_under(rel)
+            if not under:   # else a tag given to nothing passes silently
+                from ..errors import UsageError
+                raise UsageError(f"{p}: no catalogued clips under this folder")
+            out += under
         else:
             out.append(rel)
     return out
@@ -163,7 +167,10 @@ def tag(paths, add, remove, catalog, as_json):
 @_CATALOG_OPTION
 def note(path, text, clear, catalog):
     """Set the note of a catalogued clip to TEXT; without TEXT, print it."""
+    from ..errors import UsageError
     from .catalog import open_catalog
+    if clear and text is not None:   # which one was meant cannot be guessed
+        raise UsageError("note: give TEXT or --clear, not both")
     with open_catalog(catalog, path) as cat:
         rel = cat.relative(path)
         if clear or text is not None:
