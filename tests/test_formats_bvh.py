@@ -410,3 +410,13 @@ def test_sniffing_opens_a_misnamed_file(tmp_path):
     p.write_bytes((CORPUS / "bvh" / "rest.bvh").read_bytes())
     assert mocapterm.detect(p).name == "bvh"
     assert mocapterm.load(p).n_joints == 31
+
+
+def test_binary_junk_is_named_in_printable_ascii(tmp_path):
+    p = tmp_path / "junk.bvh"
+    p.write_bytes(b"\x89PNG\r\n\x1a\n\x00\xff\xfe garbage")
+    with pytest.raises(FormatError) as e:
+        mocapterm.load(p)
+    text = str(e.value)
+    assert "expected HIERARCHY" in text and text.isascii() and text.isprintable()
+    assert "\\x89PNG" in text

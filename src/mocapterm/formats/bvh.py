@@ -104,8 +104,10 @@ class _Tokens:
 
 
 def _show(tok: bytes) -> str:
-    s = tok[:40].decode("utf-8", "replace")
-    return repr(s + ("..." if len(tok) > 40 else ""))
+    """A token for an error line: ASCII only, other bytes as \\xNN (binary junk stays legible)."""
+    s = tok[:40].decode("ascii", "backslashreplace")
+    s = "".join(c if c.isprintable() else c.encode("unicode_escape").decode() for c in s)
+    return "'" + s + ("..." if len(tok) > 40 else "") + "'"
 
 
 def _parse_hierarchy(text: bytes, path) -> _Hierarchy:
