@@ -228,7 +228,7 @@ def validate(paths, as_json, format_name, read_options):
     if as_json:
         click.echo(json.dumps(results, indent=2))
     else:
-        click.echo(f"{len(results)} files, {bad} bad", err=True)
+        click.echo(f"{len(results)} file{'' if len(results) == 1 else 's'}, {bad} bad", err=True)
     if bad:
         sys.exit(1)
 

@@ -35,7 +35,7 @@ def scan(directory, catalog, workers, validate, full, all_files, as_json):
     if as_json:
         click.echo(json.dumps(report.to_json(), indent=2))
     else:
-        click.echo(f"{report.found} files: {report.new} new, {report.changed} changed, "
+        click.echo(f"{report.found} file{'' if report.found == 1 else 's'}: {report.new} new, {report.changed} changed, "
                    f"{report.touched} touched, {report.unchanged} unchanged, {report.deleted} "
                    f"deleted; {report.errors} with errors ({report.elapsed_s:.2f} s) -> {report.catalog}",
                    err=True)
