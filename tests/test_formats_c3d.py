@@ -285,3 +285,12 @@ def test_write_converts_units_and_keeps_gaps(tmp_path):
 def test_info_decodes_only_a_sample(corpus):
     info = read_c3d_info(corpus / "c3d" / "sample20__phasespace_sample.c3d")
     assert info.frames == 701 and info.markers == 40 and info.kind == "markers"
+
+
+def test_a_file_cut_before_its_data_is_an_error_not_an_empty_take(corpus, tmp_path):
+    raw = (corpus / "c3d" / "sample01__Eb015pr.c3d").read_bytes()
+    cut = tmp_path / "cut.c3d"
+    cut.write_bytes(raw[:1200])                 # inside the parameter section
+    with pytest.raises(FormatError, match=r"truncated: the header says 450 frames") as e:
+        io.load(cut)
+    assert e.value.offset == 1200

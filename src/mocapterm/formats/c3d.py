@@ -66,6 +66,9 @@ class _Layout:
                                     f"{block})", offset=2)
         self.first_frame, declared = _frame_range(params)
         available = max(0, size - self.data_offset) // (self.frame_words * self.word)
+        if available == 0 < declared:       # cut before its data: nothing to recover
+            raise FormatError(path, f"truncated: the header says {declared} frames from byte "
+                                    f"{self.data_offset}, the file ends at byte {size}", offset=size)
         if available < declared:
             warnings.warn(f"{path}: the header says {declared} frames, the file holds {available}; "
                           f"reading {available}", MocaptermWarning, stacklevel=3)
