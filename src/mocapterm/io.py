@@ -207,7 +207,9 @@ def save(data: Motion | Markers, path: str | os.PathLike, format: str | FormatPl
         fmt = writers[0]
     kind = "skeleton" if isinstance(data, Motion) else "markers"
     if not fmt.can_write or kind not in fmt.writes:
-        raise UsageError(f"{path}: format {fmt.name} does not write {kind} data")
+        hint = ("; save_as writes a skeleton's joints as markers"
+                if kind == "skeleton" and "markers" in fmt.writes else "")
+        raise UsageError(f"{path}: format {fmt.name} does not write {kind} data{hint}")
     with atomic_output(path) as tmp:
         try:
             fmt.write(data, tmp, **options)
