@@ -105,6 +105,7 @@ class CompressionScreen(Screen):
         self.report_rows: list = []         # as the runner gave them (exported)
         self.params: dict = {}
         self.cancel_event: threading.Event | None = None
+        self.outcome = ""                   # the last report's summary, kept across visits
         self.available = codecs()
         self.runner = report_runner()
 
@@ -144,7 +145,8 @@ class CompressionScreen(Screen):
         self._describe()
 
     def on_screen_resume(self) -> None:
-        self._describe()
+        if self.cancel_event is None:       # a running report keeps its line
+            self._describe(self.outcome and f"{self.outcome} · {self._chosen()}")
 
     def _missing(self) -> Missing | None:
         for thing in (self.available, self.runner):
@@ -159,8 +161,11 @@ class CompressionScreen(Screen):
         if missing:
             state.update(f"{missing}. Install it, then reopen mocapterm.")
             return
+        state.update(message or f"{self._chosen()} · g runs the report")
+
+    def _chosen(self) -> str:
         chosen = len(self.app.selection)
-        state.update(message or f"{chosen} clip{'s' * (chosen != 1)} chosen · g runs the report")
+        return f"{chosen} clip{'s' * (chosen != 1)} chosen"
 
     def _clips(self):
         if self.query_one("#scope-all", RadioButton).value:
@@ -247,9 +252,11 @@ class CompressionScreen(Screen):
             table.add_row(*[_show(Path(r[c]).name if c == "clip" else r[c]) for c in COLUMNS])
             self._remember_ratio(r)
         failed = sum(1 for r in self.rows if r["error"])
-        parts = [f"{len(self.rows)} results", f"{failed} failed" if failed else "",
+        n = len(self.rows)
+        parts = [f"{n} result{'s' * (n != 1)}", f"{failed} failed" if failed else "",
                  "cancelled" if cancelled else "", note, "e exports"]
-        self._describe(" · ".join(p for p in parts if p))
+        self.outcome = " · ".join(p for p in parts if p)
+        self._describe(self.outcome)
 
     def _remember_ratio(self, row: dict) -> None:
         if row["ratio"] is None or row["error"]:

@@ -28,17 +28,33 @@ def chart_text(errors: dict[str, float], unit: str = "", width: int = 40) -> Tex
         return text
     name_width = max(4, min(14, width // 3))
     bar_width = max(0, width - name_width - 1 - VALUE_WIDTH)   # 0: values only
+    gap = " " if bar_width else ""                             # after the bar
+    value_width = max(0, width - name_width - 1 - bar_width - len(gap))
     top = max(errors.values())
     for name, value in sorted(errors.items(), key=lambda kv: -kv[1]):
         share = value / top if top else 0.0
         style = "red" if share > 0.75 else "yellow" if share > 0.4 else "green"
         text.append(name[:name_width].ljust(name_width) + " ")
         text.append(bar(value, top, bar_width).ljust(bar_width), style=style)
-        text.append(f" {value:.3g}{unit}"[:VALUE_WIDTH] + "\n")
+        value_text = f"{value:.3g}{unit}"
+        if len(value_text) > value_width:                      # a narrow pane: no unit
+            value_text = f"{value:.3g}"
+        text.append(gap + value_text[:value_width] + "\n")
     return text
 
 
 class ErrorChart(Static):
+    errors: dict[str, float] | None = None
+    unit = ""
+
     def show(self, errors: dict[str, float] | None, unit: str = "") -> None:
+        self.errors, self.unit = errors, unit
+        self._draw()
+
+    def on_resize(self) -> None:
+        if self.errors is not None:     # drawn to fit its width: again when that changes
+            self._draw()
+
+    def _draw(self) -> None:
         width = self.content_size.width or 40
-        self.update(chart_text(errors or {}, unit, width))
+        self.update(chart_text(self.errors or {}, self.unit, width))

@@ -1,0 +1,49 @@
+"""Defects found using the TUI as an archivist would (80x24, keys only), each kept fixed."""
+
+from __future__ import annotations
+
+import pytest
+
+from mocapterm.tui.app import MocaptermApp
+from mocapterm.tui.widgets.error_chart import chart_text
+from .test_tui_screens import with_codecs
+from .tui_helpers import make_archive, settle, text_of
+
+@pytest.fixture
+def archive(tmp_path):
+    return make_archive(tmp_path)
+
+
+@pytest.mark.asyncio
+async def test_a_long_state_message_is_shown_whole_at_80x24(archive, monkeypatch):
+    with_codecs(monkeypatch)
+    app = MocaptermApp(archive, scan_on_start=False)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await pilot.press("2", "g")                 # nothing chosen: a long message
+        await pilot.pause(0.1)
+        state = app.screen.query_one("#comp-state")
+        message = text_of(state)
+        assert "skeleton clip" in message
+        assert state.content_size.width * state.content_size.height >= len(message)
+
+
+@pytest.mark.parametrize("width", [12, 14, 16])
+def test_chart_lines_fit_a_narrow_pane(width):
+    errors = {"RightHandIndex1": 2.6e-5, "Hips": 1e-6}
+    lines = chart_text(errors, " cm", width).plain.splitlines()
+    assert all(len(line) <= width for line in lines)
+    assert lines[0].startswith("Rig") and "2.6e-05" in lines[0]
+
+
+@pytest.mark.asyncio
+async def test_results_message_survives_leaving_the_screen(archive, monkeypatch):
+    with_codecs(monkeypatch)
+    app = MocaptermApp(archive, scan_on_start=False)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await pilot.press("end", "c", "g")
+        await settle(app, pilot, 0.2)
+        assert "1 result " in text_of(app.screen.query_one("#comp-state")) + " "
+        await pilot.press("1", "2")
+        await pilot.pause(0.1)
+        state = text_of(app.screen.query_one("#comp-state"))
+        assert "1 result" in state and "e exports" in state
