@@ -47,3 +47,36 @@ async def test_results_message_survives_leaving_the_screen(archive, monkeypatch)
         await pilot.pause(0.1)
         state = text_of(app.screen.query_one("#comp-state"))
         assert "1 result" in state and "e exports" in state
+
+
+def detail(app) -> str:
+    return text_of(app.screen.query_one("#detail-meta"))
+
+
+@pytest.mark.asyncio
+async def test_the_detail_pane_follows_a_filter_that_changes_the_first_clip(archive):
+    from mocapterm.tui.screens.library import FILTER_DELAY
+    app = MocaptermApp(archive, scan_on_start=False)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await settle(app, pilot)
+        assert "broken_take.bvh" in detail(app)                # the cursor on the first row
+        await pilot.press("slash", *"walk", "enter")
+        await pilot.pause(FILTER_DELAY + 0.1)
+        assert "xia_angry_walk.bvh" in detail(app)             # the first row is another clip
+
+
+@pytest.mark.asyncio
+async def test_the_detail_pane_fills_in_when_the_first_scan_reads_the_clip(tmp_path):
+    from .tui_helpers import SAMPLE_DATA
+    import shutil
+    root = tmp_path / "fresh"
+    root.mkdir()
+    shutil.copyfile(SAMPLE_DATA / "xia_angry_walk.bvh", root / "xia_angry_walk.bvh")
+    app = MocaptermApp(root)                                   # never scanned
+    async with app.run_test(size=(80, 24)) as pilot:
+        for _ in range(50):
+            await settle(app, pilot, 0.1)
+            if app.screen.query_one("#scan-bar").display is False:
+                break
+        assert "frames" in detail(app) and "140" in detail(app)
+        assert app.screen.query_one("#detail-meta").size.height > 5     # shown, not cut to a line

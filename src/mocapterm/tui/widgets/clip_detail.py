@@ -80,3 +80,10 @@ class ClipDetail(VerticalScroll):
         self.query_one("#detail-user", Static).update(user_text(clip))
         warnings = (details or {}).get("warnings", [])
         self.query_one("#detail-messages", Static).update(messages_text(clip, warnings))
+        self.call_after_refresh(self._measure_again)
+
+    def _measure_again(self) -> None:
+        # Shown in the same moment as the first paint (a fresh archive's first scan), the parts
+        # kept the height of "no clip selected" in a real terminal: one line of the table.
+        for part in self.query(Static):
+            part.refresh(layout=True)
