@@ -80,3 +80,56 @@ async def test_the_detail_pane_fills_in_when_the_first_scan_reads_the_clip(tmp_p
                 break
         assert "frames" in detail(app) and "140" in detail(app)
         assert app.screen.query_one("#detail-meta").size.height > 5     # shown, not cut to a line
+
+
+@pytest.mark.asyncio
+async def test_enter_in_the_parameters_runs_the_report(archive, monkeypatch):
+    with_codecs(monkeypatch)
+    app = MocaptermApp(archive, scan_on_start=False)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await pilot.press("end", "c")
+        await pilot.pause(0.1)
+        app.screen.query_one("#params").focus()
+        await pilot.press(*"scale=2", "enter")                 # g would type into the field
+        await settle(app, pilot, 0.2)
+        assert [r["max_error"] for r in app.screen.rows] == [2.0]
+
+
+def with_transitions(monkeypatch):
+    from mocapterm.tui.screens import transition
+    from .test_tui_screens import fake_find, fake_make
+    monkeypatch.setattr(transition, "transition_functions", lambda: (fake_find, fake_make))
+
+
+@pytest.mark.asyncio
+async def test_enter_in_a_number_field_finds_transitions(archive, monkeypatch):
+    with_transitions(monkeypatch)
+    app = MocaptermApp(archive, scan_on_start=False)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await pilot.press("3")
+        await pilot.pause(0.1)
+        app.screen.query_one("#count").focus()
+        await pilot.press("ctrl+u", "3", "enter")
+        await settle(app, pilot, 0.3)
+        assert app.screen.query_one("#candidates").row_count == 3
+
+
+@pytest.mark.asyncio
+async def test_the_chosen_pair_and_its_candidates_survive_leaving_the_screen(archive, monkeypatch):
+    with_transitions(monkeypatch)
+    app = MocaptermApp(archive, scan_on_start=False)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await pilot.press("3")
+        await pilot.pause(0.1)
+        screen = app.screen
+        pair = screen._pair()
+        screen.query_one("#clip-a").value, screen.query_one("#clip-b").value = pair[1].id, pair[0].id
+        await pilot.pause(0.1)
+        await pilot.press("g")
+        await settle(app, pilot, 0.3)
+        before = text_of(screen.query_one("#trans-state"))
+        assert "candidates" in before
+        await pilot.press("1", "3")
+        await pilot.pause(0.1)
+        assert [c.id for c in screen._pair()] == [pair[1].id, pair[0].id]
+        assert text_of(screen.query_one("#trans-state")) == before

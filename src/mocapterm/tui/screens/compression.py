@@ -172,6 +172,10 @@ class CompressionScreen(Screen):
             return [c for c in self.session.clips("kind:skeleton -has:error")]
         return [c for c in self.app.selection if c.kind == "skeleton" and not c.error]
 
+    @on(Input.Submitted, "#params")
+    def _params_done(self) -> None:
+        self.action_run()           # g types into the field: enter runs from there
+
     def action_scope_all(self) -> None:
         self.query_one("#scope-all", RadioButton).value = True
 

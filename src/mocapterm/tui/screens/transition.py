@@ -48,6 +48,7 @@ class TransitionScreen(Screen):
         self.candidates: list = []
         self.result = None
         self._clips: dict[int, object] = {}
+        self._filled_for: list[int] | None = None   # the library's choice the pickers show
 
     @property
     def session(self):
@@ -84,7 +85,15 @@ class TransitionScreen(Screen):
         self._fill_a()
 
     def on_screen_resume(self) -> None:
-        self._fill_a()
+        if self._filled_for != self._selection_ids():
+            self._fill_a()          # a new choice in the library; else keep the pair and results
+
+    def _selection_ids(self) -> list[int]:
+        return [c.id for c in self.app.selection]
+
+    @on(Input.Submitted, "#count, #window")
+    def _numbers_done(self) -> None:
+        self.action_find()          # g types into the field: enter finds from there
 
     def _state(self, text: str = "") -> None:
         state = self.query_one("#trans-state", Static)
@@ -94,6 +103,7 @@ class TransitionScreen(Screen):
                      text or "choose A and B, then g finds the best transitions")
 
     def _fill_a(self) -> None:
+        self._filled_for = self._selection_ids()
         chosen = [c for c in self.app.selection if c.kind == "skeleton" and not c.error]
         pool = chosen or self.session.clips("kind:skeleton -has:error")[:MAX_OPTIONS]
         self._clips.update({c.id: c for c in pool})
