@@ -133,3 +133,20 @@ async def test_the_chosen_pair_and_its_candidates_survive_leaving_the_screen(arc
         await pilot.pause(0.1)
         assert [c.id for c in screen._pair()] == [pair[1].id, pair[0].id]
         assert text_of(screen.query_one("#trans-state")) == before
+
+
+@pytest.mark.asyncio
+async def test_a_long_list_has_no_horizontal_scrollbar(tmp_path):
+    import shutil
+    from mocapterm.library import scan
+    from .tui_helpers import SAMPLE_DATA
+    root = tmp_path / "many"
+    root.mkdir()
+    for i in range(30):                                         # more clips than lines
+        shutil.copyfile(SAMPLE_DATA / "xia_angry_walk.bvh", root / f"take_{i:02}.bvh")
+    scan(root, workers=1)
+    app = MocaptermApp(root, scan_on_start=False)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await settle(app, pilot)
+        table = app.screen.query_one("#clips")
+        assert table.show_vertical_scrollbar and not table.show_horizontal_scrollbar

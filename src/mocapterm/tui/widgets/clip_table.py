@@ -91,7 +91,7 @@ class ClipTable(ScrollView, can_focus=True):
     COMPONENT_CLASSES = {"clip-table--header", "clip-table--cursor", "clip-table--marked",
                          "clip-table--error", "clip-table--deleted"}
     DEFAULT_CSS = """
-    ClipTable { background: $surface; }
+    ClipTable { background: $surface; overflow-x: hidden; }  /* columns fit the width */
     ClipTable > .clip-table--header { text-style: bold; background: $panel; }
     ClipTable > .clip-table--cursor { background: $accent 40%; }
     ClipTable:focus > .clip-table--cursor { background: $accent; color: $text; }
