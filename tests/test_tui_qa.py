@@ -150,3 +150,61 @@ async def test_a_long_list_has_no_horizontal_scrollbar(tmp_path):
         await settle(app, pilot)
         table = app.screen.query_one("#clips")
         assert table.show_vertical_scrollbar and not table.show_horizontal_scrollbar
+
+
+async def answer(app, pilot, key: str, text: str) -> None:
+    await pilot.press(key)
+    await pilot.pause(0.05)
+    app.screen.query_one("#dialog-field").value = text
+    await pilot.press("enter")
+    await pilot.pause(0.1)
+
+
+def notices(app) -> str:
+    return " ".join(str(n.message) for n in app._notifications)
+
+
+UNWRITABLE = "/proc/mocapterm-qa"     # a folder no one can create files in (a read-only archive)
+
+
+@pytest.mark.asyncio
+async def test_exporting_into_a_folder_that_cannot_be_written_is_shown(archive, monkeypatch):
+    with_codecs(monkeypatch)
+    app = MocaptermApp(archive, scan_on_start=False)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await pilot.press("end", "c", "g")
+        await settle(app, pilot, 0.2)
+        await answer(app, pilot, "e", f"{UNWRITABLE}.md")
+        assert app.is_running and "cannot write" in notices(app)
+
+
+@pytest.mark.asyncio
+async def test_saving_a_transition_where_it_cannot_be_written_is_shown(archive, monkeypatch):
+    with_transitions(monkeypatch)
+    app = MocaptermApp(archive, scan_on_start=False)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await pilot.press("3", "g")
+        await settle(app, pilot, 0.3)
+        await pilot.press("p")
+        await settle(app, pilot, 0.3)
+        await answer(app, pilot, "e", f"{UNWRITABLE}.bvh")
+        assert app.is_running and "cannot write" in notices(app)
+
+
+@pytest.mark.asyncio
+async def test_mcz_files_that_cannot_be_written_keep_the_results(archive, monkeypatch):
+    from mocapterm.tui.screens import compression
+    with_codecs(monkeypatch)
+
+    def refuse(path, *args):
+        raise PermissionError(13, "Permission denied", str(path))
+    monkeypatch.setattr(compression, "write_container", refuse)
+    app = MocaptermApp(archive, scan_on_start=False)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await pilot.press("end", "c")
+        await pilot.pause(0.1)
+        app.screen.query_one("#write-mcz").value = True
+        await pilot.press("g")
+        await settle(app, pilot, 0.2)
+        state = text_of(app.screen.query_one("#comp-state"))
+        assert len(app.screen.rows) == 1 and "cannot write" in state and "Permission denied" in state

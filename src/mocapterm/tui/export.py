@@ -1,4 +1,5 @@
-"""Writing a compression report to a file: the writer the file name's suffix picks, atomically."""
+"""Writing from the TUI: a compression report in the format its file name's suffix picks,
+atomically; the one line shown when the system refuses a write (a read-only archive)."""
 
 from __future__ import annotations
 
@@ -18,3 +19,8 @@ def export_report(rows: list, path: str | Path, writers: dict) -> Path:
     with atomic_output(path) as tmp:
         tmp.write_text(text, encoding="utf-8")
     return path
+
+
+def cannot_write(path, exc: OSError) -> str:
+    """'PATH: cannot write (Read-only file system)': the OS error as the UI shows it."""
+    return f"{path}: cannot write ({exc.strerror or exc})"

@@ -17,7 +17,7 @@ from textual.widgets import (Checkbox, DataTable, Footer, Input, Label, Progress
                              RadioSet, SelectionList, Static)
 
 from ...errors import MocaptermError, UsageError
-from ..export import export_report
+from ..export import cannot_write, export_report
 from ..integrations import (Missing, codecs, field, report_exporters, report_jobs, report_runner,
                             roundtrip, write_container)
 from ..widgets.error_chart import ErrorChart
@@ -221,14 +221,15 @@ class CompressionScreen(Screen):
         try:
             rows = list(self.runner(paths, names, params, progress=progress, cancel=self.cancel_event,
                                     **jobs))
-            written = self._write_containers(rows, params) if write_mcz else 0
         except MocaptermError as exc:
             self.app.call_from_thread(self._finished, None, str(exc))
             return
-        self.app.call_from_thread(self._finished, rows, f"{written} .mcz files written" if write_mcz else "")
+        note = self._write_containers(rows, params) if write_mcz else ""
+        self.app.call_from_thread(self._finished, rows, note)
 
-    def _write_containers(self, rows, params) -> int:
-        """An .mcz beside each clip a codec compressed: NAME.CODEC.mcz."""
+    def _write_containers(self, rows, params) -> str:
+        """An .mcz beside each clip a codec compressed: NAME.CODEC.mcz; says how it went (the
+        results stand even where the archive cannot be written)."""
         from ... import io
         written = 0
         for row in rows:
@@ -236,10 +237,15 @@ class CompressionScreen(Screen):
             if data["error"] or not data["clip"]:
                 continue
             source = Path(data["clip"])
-            write_container(source.with_name(f"{source.stem}.{data['codec']}.mcz"), io.load(source),
-                            data["codec"], params.get(data["codec"], {}))
+            target = source.with_name(f"{source.stem}.{data['codec']}.mcz")
+            try:
+                write_container(target, io.load(source), data["codec"], params.get(data["codec"], {}))
+            except MocaptermError as exc:
+                return f"{written} .mcz files written, then {exc}"
+            except OSError as exc:
+                return f"{written} .mcz files written, then {cannot_write(target, exc)}"
             written += 1
-        return written
+        return f"{written} .mcz files written"
 
     def _finished(self, rows, note: str) -> None:
         cancelled = bool(self.cancel_event and self.cancel_event.is_set())
@@ -317,6 +323,9 @@ class CompressionScreen(Screen):
                 path = export_report(self.report_rows, target, writers)
             except MocaptermError as exc:
                 self.notify(str(exc), severity="error")
+                return
+            except OSError as exc:
+                self.notify(cannot_write(target, exc), severity="error")
                 return
             self.notify(f"wrote {path}")
 

@@ -10,6 +10,7 @@ from textual.screen import Screen
 from textual.widgets import DataTable, Footer, Input, Label, Select, Static
 
 from ...errors import MocaptermError, UsageError
+from ..export import cannot_write
 from ..integrations import Missing, field, synthesizer_names, transition_functions
 from ..widgets.preview_pane import PreviewPane
 from .dialogs import PromptDialog
@@ -219,6 +220,9 @@ class TransitionScreen(Screen):
                 io.save(self.result, target)
             except (MocaptermError, UsageError) as exc:
                 self.notify(str(exc), severity="error")
+                return
+            except OSError as exc:
+                self.notify(cannot_write(target, exc), severity="error")
                 return
             self.notify(f"wrote {target}; u in the library adds it to the catalogue")
 
