@@ -208,3 +208,23 @@ async def test_mcz_files_that_cannot_be_written_keep_the_results(archive, monkey
         await settle(app, pilot, 0.2)
         state = text_of(app.screen.query_one("#comp-state"))
         assert len(app.screen.rows) == 1 and "cannot write" in state and "Permission denied" in state
+
+
+@pytest.mark.asyncio
+@pytest.mark.parametrize("screen_key, field, after", [("2", "#params", "#codecs"),
+                                                      ("3", "#count", "#clip-a")])
+async def test_esc_leaves_a_text_field_so_the_screen_keys_work_again(archive, monkeypatch,
+                                                                    screen_key, field, after):
+    with_codecs(monkeypatch)
+    with_transitions(monkeypatch)
+    app = MocaptermApp(archive, scan_on_start=False)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await pilot.press(screen_key)
+        await pilot.pause(0.1)
+        app.screen.query_one(field).focus()
+        await pilot.press("escape")
+        await pilot.pause(0.05)
+        assert app.focused is app.screen.query_one(after)
+        await pilot.press("1")                                  # a screen key again, not typed
+        await pilot.pause(0.1)
+        assert app.current_mode == "library"

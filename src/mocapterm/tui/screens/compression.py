@@ -94,7 +94,7 @@ class CompressionScreen(Screen):
     # and a focused widget's key wins, so those would do one thing or the other by focus.
     BINDINGS = [
         Binding("g", "run", "Run report"),
-        Binding("escape", "cancel", "Cancel run"),
+        Binding("escape", "cancel", "Cancel run", tooltip="Cancel run (else leave the field)"),
         Binding("e", "export", "Export"),
         Binding("l", "scope_all", "Whole library", show=False),
     ]
@@ -281,6 +281,8 @@ class CompressionScreen(Screen):
         if self.cancel_event is not None:
             self.cancel_event.set()
             self._describe("cancelling…")
+        elif isinstance(self.focused, Input):
+            self.query_one("#codecs").focus()   # out of the field: g, 1-4 and q work again
 
     # --- results ---------------------------------------------------------------------------
 

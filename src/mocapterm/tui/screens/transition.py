@@ -41,6 +41,7 @@ class TransitionScreen(Screen):
         Binding("g", "find", "Find transitions"),
         Binding("p", "preview", "Preview seam"),
         Binding("e", "save", "Save result"),
+        Binding("escape", "leave_field", "Leave the field", show=False),
     ]
 
     def __init__(self):
@@ -204,6 +205,10 @@ class TransitionScreen(Screen):
             pane.view.action_seek(max(0, int(window[0]) - int(motion.fps * SEAM_LEAD_S)))
         shown = seam_summary(field(report, "metrics", default=None) or {})
         self._state(f"result: {motion.n_frames} frames{' · ' + shown if shown else ''} · e saves it")
+
+    def action_leave_field(self) -> None:
+        if isinstance(self.focused, Input):
+            self.query_one("#clip-a").focus()   # out of the field: g, 1-4 and q work again
 
     def action_save(self) -> None:
         if self.result is None:
