@@ -228,3 +228,26 @@ async def test_esc_leaves_a_text_field_so_the_screen_keys_work_again(archive, mo
         await pilot.press("1")                                  # a screen key again, not typed
         await pilot.pause(0.1)
         assert app.current_mode == "library"
+
+
+@pytest.mark.asyncio
+async def test_help_and_quit_stay_in_the_footer_while_the_player_has_the_keys(archive):
+    from mocapterm.tui.integrations import Missing, motion_view_class
+    from .test_tui_keys import footer_keys
+    if isinstance(motion_view_class(), Missing):
+        pytest.skip("the preview plugin is not installed")
+    app = MocaptermApp(archive, scan_on_start=False)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await pilot.press("end", "enter")                      # plays it: the player has the keys
+        for _ in range(30):
+            await settle(app, pilot, 0.1)
+            if "Play/pause" in {k.description for k in app.screen.query("FooterKey")}:
+                break
+        await pilot.pause(0.2)
+        shown = footer_keys(app)
+        assert {"Play/pause", "Help", "Quit"} <= set(shown)
+        palette = shown.get("Palette")                          # docked over the right end
+        assert palette is None or all(shown[d].right - 1 <= palette.x for d in ("Help", "Quit"))
+        app.screen.query_one("#clips").focus()                 # the table again: the hint is back
+        await pilot.pause(0.2)
+        assert app.screen.query_one("Footer").show_command_palette

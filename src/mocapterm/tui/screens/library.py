@@ -213,6 +213,13 @@ class LibraryScreen(Screen):
                 preview.view.focus()        # its keys now: space plays, arrows step...
         self._play_when_loaded = None
 
+    def on_descendant_focus(self) -> None:
+        # The focused player's keys come first in the footer; Help and Quit then need the
+        # room the palette hint takes at 80 columns (ctrl+p still opens the palette).
+        preview = self._optional(PreviewPane)
+        playing = preview is not None and preview.view is not None and self.focused is preview.view
+        self.query_one(Footer).show_command_palette = not playing
+
     def _optional(self, cls):
         """A pane's widget, or None while it is still being mounted (they mount lazily)."""
         found = self.query(cls)
