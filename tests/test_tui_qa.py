@@ -251,3 +251,18 @@ async def test_help_and_quit_stay_in_the_footer_while_the_player_has_the_keys(ar
         app.screen.query_one("#clips").focus()                 # the table again: the hint is back
         await pilot.pause(0.2)
         assert app.screen.query_one("Footer").show_command_palette
+
+
+@pytest.mark.asyncio
+async def test_an_archive_of_one_clip_says_1_clip(tmp_path):
+    import shutil
+    from mocapterm.library import scan
+    from .tui_helpers import SAMPLE_DATA
+    root = tmp_path / "one"
+    root.mkdir()
+    shutil.copyfile(SAMPLE_DATA / "xia_angry_walk.bvh", root / "take.bvh")
+    scan(root, workers=1)
+    app = MocaptermApp(root, scan_on_start=False)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await settle(app, pilot)
+        assert text_of(app.screen.query_one("#status")) == "1 clip"

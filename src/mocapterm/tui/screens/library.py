@@ -113,7 +113,8 @@ class LibraryScreen(Screen):
     def _status(self, message: str = "", error: bool = False) -> None:
         table = self.query_one(ClipTable)
         total = self.session.catalog.count()
-        shown = f"{len(table.clips)} of {total} clips" if self.query_text else f"{total} clips"
+        clips = f"{total} clip{'s' * (total != 1)}"
+        shown = f"{len(table.clips)} of {clips}" if self.query_text else clips
         marks = f" · {len(table.marked)} marked" if table.marked else ""
         text = message or f"{shown}{marks}"
         status = self.query_one("#status", Static)
