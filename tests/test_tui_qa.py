@@ -266,3 +266,17 @@ async def test_an_archive_of_one_clip_says_1_clip(tmp_path):
     async with app.run_test(size=(80, 24)) as pilot:
         await settle(app, pilot)
         assert text_of(app.screen.query_one("#status")) == "1 clip"
+
+
+@pytest.mark.asyncio
+async def test_a_clip_gone_from_disk_is_reported_once(archive):
+    from mocapterm.tui.screens.library import LOAD_DELAY
+    app = MocaptermApp(archive, scan_on_start=False)
+    async with app.run_test(size=(80, 24)) as pilot:
+        (archive / "xia_angry_walk.bvh").unlink()               # after the scan catalogued it
+        await pilot.press("v")                                  # Skeleton: frames read on rest
+        await pilot.press("end")
+        await pilot.pause(LOAD_DELAY / 2)
+        await pilot.press("enter")                              # and read again to play it
+        await settle(app, pilot, LOAD_DELAY + 0.3)
+        assert notices(app).count("no such file") == 1

@@ -45,6 +45,7 @@ class LibraryScreen(Screen):
         self._load_timer: Timer | None = None
         self._stop_scan = threading.Event()     # set when the app closes mid-scan
         self._play_when_loaded: int | None = None   # enter on a clip: focus the player
+        self._failed_clip: int | None = None        # the clip whose read error was shown
         self.query_text = ""
 
     @property
@@ -154,6 +155,8 @@ class LibraryScreen(Screen):
     @on(ClipTable.Highlighted)
     def _highlighted(self, event: ClipTable.Highlighted) -> None:
         clip = event.clip
+        if clip is None or clip.id != self._failed_clip:
+            self._failed_clip = None        # back on it later: said again
         detail = self.query_one(ClipDetail)
         detail.show(clip, self.session.details(clip) if clip else None)
         tree = self._optional(SkeletonTree)
@@ -197,9 +200,16 @@ class LibraryScreen(Screen):
         try:
             data = self.session.load(clip)
         except MocaptermError as exc:
-            self.app.call_from_thread(self.notify, str(exc), severity="error", timeout=6)
+            self.app.call_from_thread(self._load_failed, clip, str(exc))
             return
         self.app.call_from_thread(self._loaded, clip, data)
+
+    def _load_failed(self, clip, message: str) -> None:
+        """Say it once for the clip under the cursor: resting on it, enter and the tab shown
+        each read it."""
+        if self._failed_clip != clip.id:
+            self._failed_clip = clip.id
+            self.notify(message, severity="error", timeout=6)
 
     def _loaded(self, clip, data) -> None:
         table = self.query_one(ClipTable)
