@@ -17,7 +17,7 @@ from textual.widgets import (Checkbox, DataTable, Footer, Input, Label, Progress
                              RadioSet, SelectionList, Static)
 
 from ...errors import MocaptermError, UsageError
-from ..export import export_report
+from ..export import cannot_write, export_report
 from ..integrations import (Missing, codecs, field, report_exporters, report_jobs, report_runner,
                             roundtrip, write_container)
 from ..widgets.error_chart import ErrorChart
@@ -94,7 +94,7 @@ class CompressionScreen(Screen):
     # and a focused widget's key wins, so those would do one thing or the other by focus.
     BINDINGS = [
         Binding("g", "run", "Run report"),
-        Binding("escape", "cancel", "Cancel run"),
+        Binding("escape", "cancel", "Cancel run", tooltip="Cancel run (else leave the field)"),
         Binding("e", "export", "Export"),
         Binding("l", "scope_all", "Whole library", show=False),
     ]
@@ -105,6 +105,7 @@ class CompressionScreen(Screen):
         self.report_rows: list = []         # as the runner gave them (exported)
         self.params: dict = {}
         self.cancel_event: threading.Event | None = None
+        self.outcome = ""                   # the last report's summary, kept across visits
         self.available = codecs()
         self.runner = report_runner()
 
@@ -144,7 +145,8 @@ class CompressionScreen(Screen):
         self._describe()
 
     def on_screen_resume(self) -> None:
-        self._describe()
+        if self.cancel_event is None:       # a running report keeps its line
+            self._describe(self.outcome and f"{self.outcome} · {self._chosen()}")
 
     def _missing(self) -> Missing | None:
         for thing in (self.available, self.runner):
@@ -159,13 +161,20 @@ class CompressionScreen(Screen):
         if missing:
             state.update(f"{missing}. Install it, then reopen mocapterm.")
             return
+        state.update(message or f"{self._chosen()} · g runs the report")
+
+    def _chosen(self) -> str:
         chosen = len(self.app.selection)
-        state.update(message or f"{chosen} clip{'s' * (chosen != 1)} chosen · g runs the report")
+        return f"{chosen} clip{'s' * (chosen != 1)} chosen"
 
     def _clips(self):
         if self.query_one("#scope-all", RadioButton).value:
             return [c for c in self.session.clips("kind:skeleton -has:error")]
         return [c for c in self.app.selection if c.kind == "skeleton" and not c.error]
+
+    @on(Input.Submitted, "#params")
+    def _params_done(self) -> None:
+        self.action_run()           # g types into the field: enter runs from there
 
     def action_scope_all(self) -> None:
         self.query_one("#scope-all", RadioButton).value = True
@@ -212,14 +221,15 @@ class CompressionScreen(Screen):
         try:
             rows = list(self.runner(paths, names, params, progress=progress, cancel=self.cancel_event,
                                     **jobs))
-            written = self._write_containers(rows, params) if write_mcz else 0
         except MocaptermError as exc:
             self.app.call_from_thread(self._finished, None, str(exc))
             return
-        self.app.call_from_thread(self._finished, rows, f"{written} .mcz files written" if write_mcz else "")
+        note = self._write_containers(rows, params) if write_mcz else ""
+        self.app.call_from_thread(self._finished, rows, note)
 
-    def _write_containers(self, rows, params) -> int:
-        """An .mcz beside each clip a codec compressed: NAME.CODEC.mcz."""
+    def _write_containers(self, rows, params) -> str:
+        """An .mcz beside each clip a codec compressed: NAME.CODEC.mcz; says how it went (the
+        results stand even where the archive cannot be written)."""
         from ... import io
         written = 0
         for row in rows:
@@ -227,10 +237,15 @@ class CompressionScreen(Screen):
             if data["error"] or not data["clip"]:
                 continue
             source = Path(data["clip"])
-            write_container(source.with_name(f"{source.stem}.{data['codec']}.mcz"), io.load(source),
-                            data["codec"], params.get(data["codec"], {}))
+            target = source.with_name(f"{source.stem}.{data['codec']}.mcz")
+            try:
+                write_container(target, io.load(source), data["codec"], params.get(data["codec"], {}))
+            except MocaptermError as exc:
+                return f"{written} .mcz files written, then {exc}"
+            except OSError as exc:
+                return f"{written} .mcz files written, then {cannot_write(target, exc)}"
             written += 1
-        return written
+        return f"{written} .mcz files written"
 
     def _finished(self, rows, note: str) -> None:
         cancelled = bool(self.cancel_event and self.cancel_event.is_set())
@@ -247,9 +262,11 @@ class CompressionScreen(Screen):
             table.add_row(*[_show(Path(r[c]).name if c == "clip" else r[c]) for c in COLUMNS])
             self._remember_ratio(r)
         failed = sum(1 for r in self.rows if r["error"])
-        parts = [f"{len(self.rows)} results", f"{failed} failed" if failed else "",
+        n = len(self.rows)
+        parts = [f"{n} result{'s' * (n != 1)}", f"{failed} failed" if failed else "",
                  "cancelled" if cancelled else "", note, "e exports"]
-        self._describe(" · ".join(p for p in parts if p))
+        self.outcome = " · ".join(p for p in parts if p)
+        self._describe(self.outcome)
 
     def _remember_ratio(self, row: dict) -> None:
         if row["ratio"] is None or row["error"]:
@@ -264,6 +281,8 @@ class CompressionScreen(Screen):
         if self.cancel_event is not None:
             self.cancel_event.set()
             self._describe("cancelling…")
+        elif isinstance(self.focused, Input):
+            self.query_one("#codecs").focus()   # out of the field: g, 1-4 and q work again
 
     # --- results ---------------------------------------------------------------------------
 
@@ -306,6 +325,9 @@ class CompressionScreen(Screen):
                 path = export_report(self.report_rows, target, writers)
             except MocaptermError as exc:
                 self.notify(str(exc), severity="error")
+                return
+            except OSError as exc:
+                self.notify(cannot_write(target, exc), severity="error")
                 return
             self.notify(f"wrote {path}")
 

@@ -45,6 +45,7 @@ class LibraryScreen(Screen):
         self._load_timer: Timer | None = None
         self._stop_scan = threading.Event()     # set when the app closes mid-scan
         self._play_when_loaded: int | None = None   # enter on a clip: focus the player
+        self._failed_clip: int | None = None        # the clip whose read error was shown
         self.query_text = ""
 
     @property
@@ -113,7 +114,8 @@ class LibraryScreen(Screen):
     def _status(self, message: str = "", error: bool = False) -> None:
         table = self.query_one(ClipTable)
         total = self.session.catalog.count()
-        shown = f"{len(table.clips)} of {total} clips" if self.query_text else f"{total} clips"
+        clips = f"{total} clip{'s' * (total != 1)}"
+        shown = f"{len(table.clips)} of {clips}" if self.query_text else clips
         marks = f" · {len(table.marked)} marked" if table.marked else ""
         text = message or f"{shown}{marks}"
         status = self.query_one("#status", Static)
@@ -153,6 +155,8 @@ class LibraryScreen(Screen):
     @on(ClipTable.Highlighted)
     def _highlighted(self, event: ClipTable.Highlighted) -> None:
         clip = event.clip
+        if clip is None or clip.id != self._failed_clip:
+            self._failed_clip = None        # back on it later: said again
         detail = self.query_one(ClipDetail)
         detail.show(clip, self.session.details(clip) if clip else None)
         tree = self._optional(SkeletonTree)
@@ -196,9 +200,16 @@ class LibraryScreen(Screen):
         try:
             data = self.session.load(clip)
         except MocaptermError as exc:
-            self.app.call_from_thread(self.notify, str(exc), severity="error", timeout=6)
+            self.app.call_from_thread(self._load_failed, clip, str(exc))
             return
         self.app.call_from_thread(self._loaded, clip, data)
+
+    def _load_failed(self, clip, message: str) -> None:
+        """Say it once for the clip under the cursor: resting on it, enter and the tab shown
+        each read it."""
+        if self._failed_clip != clip.id:
+            self._failed_clip = clip.id
+            self.notify(message, severity="error", timeout=6)
 
     def _loaded(self, clip, data) -> None:
         table = self.query_one(ClipTable)
@@ -212,6 +223,13 @@ class LibraryScreen(Screen):
             if self._play_when_loaded == clip.id and preview.view is not None:
                 preview.view.focus()        # its keys now: space plays, arrows step...
         self._play_when_loaded = None
+
+    def on_descendant_focus(self) -> None:
+        # The focused player's keys come first in the footer; Help and Quit then need the
+        # room the palette hint takes at 80 columns (ctrl+p still opens the palette).
+        preview = self._optional(PreviewPane)
+        playing = preview is not None and preview.view is not None and self.focused is preview.view
+        self.query_one(Footer).show_command_palette = not playing
 
     def _optional(self, cls):
         """A pane's widget, or None while it is still being mounted (they mount lazily)."""

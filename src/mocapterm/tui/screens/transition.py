@@ -10,6 +10,7 @@ from textual.screen import Screen
 from textual.widgets import DataTable, Footer, Input, Label, Select, Static
 
 from ...errors import MocaptermError, UsageError
+from ..export import cannot_write
 from ..integrations import Missing, field, synthesizer_names, transition_functions
 from ..widgets.preview_pane import PreviewPane
 from .dialogs import PromptDialog
@@ -40,6 +41,7 @@ class TransitionScreen(Screen):
         Binding("g", "find", "Find transitions"),
         Binding("p", "preview", "Preview seam"),
         Binding("e", "save", "Save result"),
+        Binding("escape", "leave_field", "Leave the field", show=False),
     ]
 
     def __init__(self):
@@ -48,6 +50,7 @@ class TransitionScreen(Screen):
         self.candidates: list = []
         self.result = None
         self._clips: dict[int, object] = {}
+        self._filled_for: list[int] | None = None   # the library's choice the pickers show
 
     @property
     def session(self):
@@ -84,7 +87,15 @@ class TransitionScreen(Screen):
         self._fill_a()
 
     def on_screen_resume(self) -> None:
-        self._fill_a()
+        if self._filled_for != self._selection_ids():
+            self._fill_a()          # a new choice in the library; else keep the pair and results
+
+    def _selection_ids(self) -> list[int]:
+        return [c.id for c in self.app.selection]
+
+    @on(Input.Submitted, "#count, #window")
+    def _numbers_done(self) -> None:
+        self.action_find()          # g types into the field: enter finds from there
 
     def _state(self, text: str = "") -> None:
         state = self.query_one("#trans-state", Static)
@@ -94,6 +105,7 @@ class TransitionScreen(Screen):
                      text or "choose A and B, then g finds the best transitions")
 
     def _fill_a(self) -> None:
+        self._filled_for = self._selection_ids()
         chosen = [c for c in self.app.selection if c.kind == "skeleton" and not c.error]
         pool = chosen or self.session.clips("kind:skeleton -has:error")[:MAX_OPTIONS]
         self._clips.update({c.id: c for c in pool})
@@ -194,6 +206,10 @@ class TransitionScreen(Screen):
         shown = seam_summary(field(report, "metrics", default=None) or {})
         self._state(f"result: {motion.n_frames} frames{' · ' + shown if shown else ''} · e saves it")
 
+    def action_leave_field(self) -> None:
+        if isinstance(self.focused, Input):
+            self.query_one("#clip-a").focus()   # out of the field: g, 1-4 and q work again
+
     def action_save(self) -> None:
         if self.result is None:
             self.notify("preview a candidate first (p)", severity="warning")
@@ -209,6 +225,9 @@ class TransitionScreen(Screen):
                 io.save(self.result, target)
             except (MocaptermError, UsageError) as exc:
                 self.notify(str(exc), severity="error")
+                return
+            except OSError as exc:
+                self.notify(cannot_write(target, exc), severity="error")
                 return
             self.notify(f"wrote {target}; u in the library adds it to the catalogue")
 
