@@ -169,3 +169,17 @@ def test_report_table_fits_80_columns(corpus, tmp_path, monkeypatch):
     assert "lossless:" in packed and "bad.bvh:3:missing'}'" in packed
     row = next(line for line in lines if line.startswith("lossless "))
     assert row.split()[1] == "2"                         # frames of 81_16, then the ratio
+
+
+def test_report_reads_an_amc_with_asf_in_its_workers(corpus, tmp_path):
+    """--asf reaches measure() in the worker processes, not only this one."""
+    amcs = [tmp_path / "02_01.amc", tmp_path / "copy.amc"]
+    for amc in amcs:
+        amc.write_bytes((corpus / "asfamc" / "02_01.amc").read_bytes())
+    alone = run("report", "--codec", "lossless", "--json", "--jobs", "1", amcs[0])
+    assert alone.exit_code == 1 and "--asf PATH" in json.loads(alone.stdout)[0]["error"]
+    r = run("report", "--codec", "lossless", "--json", "--jobs", "2",
+            "--asf", corpus / "asfamc" / "12.asf", *amcs)
+    assert r.exit_code == 0, r.output
+    rows = json.loads(r.stdout)
+    assert [row["frames"] for row in rows] == [343, 343, 686] and not any(row["error"] for row in rows)

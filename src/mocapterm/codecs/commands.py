@@ -156,7 +156,8 @@ def decompress(source, output, to_format, frames):
 @click.option("--param", "param_items", multiple=True, help="[codec.]key=value (repeatable).")
 @click.option("--jobs", type=click.IntRange(0, 64), default=0,
               help="Worker processes (default 0: one per CPU core).")
-def report(paths, codec_names, fmt, max_error, param_items, jobs):
+@read_option_flags
+def report(paths, codec_names, fmt, max_error, param_items, jobs, read_options):
     """Ratios, sizes, errors and times of codecs on motion files, each and in total."""
     from . import codec_names as installed, get_codec
     from .report import run_report, to_csv, to_json, to_markdown, total_rows
@@ -167,6 +168,7 @@ def report(paths, codec_names, fmt, max_error, param_items, jobs):
     with _progress() as bar:
         task = bar.add_task("measuring", total=None)
         rows = run_report(paths, names, params, jobs=jobs or os.cpu_count() or 1,
+                          read_options=read_options,
                           progress=lambda done, total, row: bar.update(task, completed=done, total=total))
     if not rows:
         raise UsageError("no motion files found")

@@ -97,8 +97,10 @@ def load_skeleton(path, **read_options):
     return motion
 
 
-def measure(path, codec_name: str, params: dict | None = None) -> ReportRow:
-    """One file through one codec: sizes, errors and times (errors become the row's error)."""
+def measure(path, codec_name: str, params: dict | None = None,
+            read_options: dict | None = None) -> ReportRow:
+    """One file through one codec: sizes, errors and times (errors become the row's error);
+    ``read_options`` go to the file's reader (e.g. {"asf": path})."""
     from .. import io
     from . import get_codec
     from .base import ClipHeader
@@ -107,7 +109,7 @@ def measure(path, codec_name: str, params: dict | None = None) -> ReportRow:
     from .thesis import channel_bytes
     row = ReportRow(os.fspath(path), codec_name)
     try:
-        motion = load_skeleton(path)
+        motion = load_skeleton(path, **(read_options or {}))
         codec = get_codec(codec_name)
         p = codec.resolve(params)
         t = time.perf_counter()
@@ -146,11 +148,11 @@ def report_files(paths) -> list[Path]:
 
 
 def run_report(paths, codecs, params: dict | None = None, *, progress=None, cancel=None,
-               jobs: int = 1) -> list[ReportRow]:
+               jobs: int = 1, read_options: dict | None = None) -> list[ReportRow]:
     """Rows for every (file, codec), in file then codec order; ``params`` maps codec name to
-    its parameters."""
-    params = params or {}
-    tasks = [(str(f), c, params.get(c, {})) for f in report_files(paths) for c in codecs]
+    its parameters, ``read_options`` go to every file's reader."""
+    params, read_options = params or {}, read_options or {}
+    tasks = [(str(f), c, params.get(c, {}), read_options) for f in report_files(paths) for c in codecs]
     rows: list[ReportRow | None] = [None] * len(tasks)
     done = 0
 
