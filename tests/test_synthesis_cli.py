@@ -221,3 +221,46 @@ def test_a_third_party_synthesizer_plugs_in():
         assert np.allclose(motion.rotations[t.frame_a:t.frame_a + t.window], a.rotations[t.frame_a])
     finally:
         reload_plugins()
+
+
+def _amcs_alone(tmp_path, n=2):
+    """Copies of 02_01.amc in a folder without its skeleton (12.asf, given with --asf)."""
+    amcs = [tmp_path / f"take{k}.amc" for k in range(n)]
+    for amc in amcs:
+        amc.write_bytes((CORPUS / "asfamc" / "02_01.amc").read_bytes())
+    return amcs
+
+
+ASF = CORPUS / "asfamc" / "12.asf"
+
+
+def test_choreo_reads_every_clip_with_the_reader_options(tmp_path):
+    a, b = _amcs_alone(tmp_path)
+    plan = tmp_path / "piece.toml"
+    plan.write_text(f'[[clip]]\npath = "{a.name}"\nout = 1.5\n\n[[clip]]\npath = "{b.name}"\nin = 0.5\n')
+    res = run("choreo", plan, "-o", tmp_path / "x.bvh")
+    assert res.exit_code == 1 and "--asf PATH" in res.output and res.output.count("\n") == 1
+    res = run("choreo", plan, "-o", tmp_path / "x.bvh", "--json", "--asf", ASF)
+    assert res.exit_code == 0, res.output
+    assert len(json.loads(res.stdout)["segments"]) == 2
+
+
+def test_graph_build_and_walk_read_every_clip_with_the_reader_options(tmp_path):
+    amcs, g = _amcs_alone(tmp_path), tmp_path / "g.json"
+    res = run("graph", "build", *amcs, "-o", g, "--json")
+    assert res.exit_code == 1 and "--asf PATH" in res.output
+    res = run("graph", "build", *amcs, "-o", g, "--json", "--asf", ASF)
+    assert res.exit_code == 0, res.output
+    assert json.loads(res.stdout)["transitions"] > 0
+    walk = ("graph", "walk", g, "--seconds", "3", "--seed", "1", "-o", tmp_path / "w.bvh")
+    res = run(*walk)
+    assert res.exit_code == 1 and "--asf PATH" in res.output
+    res = run(*walk, "--json", "--asf", ASF)
+    assert res.exit_code == 0, res.output
+    assert json.loads(res.stdout)["frames"] == 360
+
+
+@pytest.mark.parametrize("args", [["report"], ["choreo"], ["graph", "build"], ["graph", "walk"]])
+def test_clip_reading_commands_take_read_options(args):
+    text = run(*args, "--help").output
+    assert "--read-option KEY=VALUE" in text and "--asf" in text

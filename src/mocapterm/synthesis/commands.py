@@ -32,6 +32,12 @@ def _load_motion(path: Path, read_options: dict | None = None):
     return data
 
 
+def _reader(read_options: dict):
+    """io.load with the command line's reader options, for the API's ``loader=``."""
+    from .. import io
+    return lambda path: io.load(path, **read_options)
+
+
 def _window_option(value: str):
     try:
         return parse_window(value)
@@ -180,17 +186,18 @@ def transition(clip_a, clip_b, output, method, window, decay, n_candidates, pick
 @click.option("-o", "--output", type=_OUT_FILE, required=True, help="Where to write the motion.")
 @click.option("--report", "report_path", type=_OUT_FILE, help="Also write the JSON report here.")
 @click.option("--json", "as_json", is_flag=True, help="Print the JSON report on stdout.")
-def choreo(plan_path, output, report_path, as_json):
+@read_option_flags
+def choreo(plan_path, output, report_path, as_json, read_options):
     """Stitch the clips of a TOML plan into one continuous motion (see docs/synthesis.md).
 
     The report says where each segment starts, the frames and cost of each transition and
-    the seam metrics.
+    the seam metrics. Reader options (--asf, --read-option) apply to every clip.
     """
     from .choreo import Plan, choreograph, load_clips
     from .pairing import SynthesisError
     plan = Plan.load(plan_path)
     try:   # what the plan asks that its clips cannot do: the error names the plan
-        clips = load_clips(plan)
+        clips = load_clips(plan, _reader(read_options))
         with _progress("transitions", not as_json) as update:
             motion, report = choreograph(plan, clips, progress=update)
     except SynthesisError as exc:
@@ -222,14 +229,15 @@ def graph():
               help="Keep only transitions whose seam some window makes this smooth (seam jerk "
                    "ratio, e.g. 1.0; slower to build).")
 @click.option("--json", "as_json", is_flag=True, help="Print a summary as JSON.")
-def graph_build(paths, output, threshold, window, per_pair, max_jerk, as_json):
+@read_option_flags
+def graph_build(paths, output, threshold, window, per_pair, max_jerk, as_json, read_options):
     """Build a motion graph from clips (directories are walked)."""
     from ..io import iter_motion_files
     from .graph import build_graph
     files = iter_motion_files(paths)
     if not files:
         raise UsageError("no motion files found")
-    clips = [_load_motion(p) for p in files]
+    clips = [_load_motion(p, read_options) for p in files]
     with _progress("clip pairs", not as_json) as update:
         g = build_graph(clips, [str(p) for p in files], threshold_cm=threshold,
                         window_s=parse_seconds(window, "--window", allow_zero=False),
@@ -261,15 +269,20 @@ def graph_build(paths, output, threshold, window, per_pair, max_jerk, as_json):
 @click.option("--no-cleanup", is_flag=True, help="Do not pin planted feet with IK.")
 @click.option("--report", "report_path", type=_OUT_FILE, help="Also write the JSON report here.")
 @click.option("--json", "as_json", is_flag=True, help="Print the JSON report on stdout.")
-def graph_walk(graph_path, output, seconds, seed, visit, method, window, no_cleanup, report_path, as_json):
-    """Walk a motion graph (randomly, or through --visit clips) into one motion."""
+@read_option_flags
+def graph_walk(graph_path, output, seconds, seed, visit, method, window, no_cleanup, report_path,
+               as_json, read_options):
+    """Walk a motion graph (randomly, or through --visit clips) into one motion.
+
+    The clips are read again: give the reader options (--asf, --read-option) the graph was
+    built with."""
     from .base import get_synthesizer
     from .graph import MotionGraph, walk_graph
     get_synthesizer(method)
     win = None if window == "graph" else parse_window(window)
     g = MotionGraph.load(graph_path)
     motion, report = walk_graph(g, seconds, seed=seed, visit=list(visit), method=method,
-                                cleanup=not no_cleanup, window=win)
+                                cleanup=not no_cleanup, window=win, loader=_reader(read_options))
     rows = [dict(s, seam=k + 1) for k, s in enumerate(report["transitions"])]
     _deliver(motion, output, report, rows, f"walk: {' > '.join(report['clips'])}", report_path, as_json)
 
