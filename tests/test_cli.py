@@ -186,3 +186,37 @@ def test_ctrl_c_is_one_line_and_exit_status_130():
 def test_help_and_version():
     assert "convert" in run("--help").output
     assert run("--version").output.startswith("mocapterm, version")
+
+
+def test_info_table_keeps_one_line_a_file_at_80_columns(tmp_path, monkeypatch):
+    """Paths relative to the folder named; an over-long one loses its middle, never folds."""
+    monkeypatch.setenv("COLUMNS", "80")
+    deep = tmp_path / ("a_rather_long_folder_name_" * 3) / "sub"
+    deep.mkdir(parents=True)
+    names = [deep / "take_with_a_long_name_that_goes_on_and_on.bvh", tmp_path / "[red]rest.bvh",
+             tmp_path / "short.bvh"]
+    for p in names:
+        p.write_bytes(REST.read_bytes())
+    res = run("info", tmp_path)
+    assert res.exit_code == 0, res.output
+    lines = res.stdout.splitlines()
+    assert max(len(line.rstrip()) for line in lines) <= 80, res.stdout
+    rows = [line for line in lines if " bvh " in line]
+    assert len(rows) == 3 and str(tmp_path) not in "".join(rows)
+    shown = sorted(row.split()[0] for row in rows)
+    assert shown[0] == "[red]rest.bvh" and shown[2] == "short.bvh"     # a name is not markup
+    long_name = shown[1]
+    assert long_name.startswith("a_rather") and "…" in long_name and long_name.endswith("_on.bvh")
+    assert lines[0].strip().endswith(tmp_path.name + os.sep)    # the title: what paths are under
+    data = json.loads(run("info", "--json", tmp_path).stdout)
+    assert sorted(d["path"] for d in data) == sorted(map(str, names))
+
+
+def test_info_table_of_files_is_relative_to_their_common_parent(tmp_path, monkeypatch):
+    monkeypatch.setenv("COLUMNS", "80")
+    for sub in ("a", "b"):
+        (tmp_path / sub).mkdir()
+        (tmp_path / sub / "x.bvh").write_bytes(REST.read_bytes())
+    res = run("info", tmp_path / "a" / "x.bvh", tmp_path / "b" / "x.bvh")
+    rows = [line.split()[0] for line in res.stdout.splitlines() if " bvh " in line]
+    assert rows == [os.path.join("a", "x.bvh"), os.path.join("b", "x.bvh")]

@@ -137,44 +137,18 @@ def info(paths, as_json, format_name, units, read_options):
     if as_json:
         click.echo(json.dumps(results, indent=2))
     else:
-        _print_info(results)
+        _print_info(paths, results)
     if bad:
         sys.exit(1)
 
 
-def _print_info(results):
-    from rich import box
-    from rich.console import Console
-    from rich.table import Table
-    console = Console()
-    wide = console.width >= 96
-    table = Table(box=box.SIMPLE_HEAD, show_edge=False, header_style="bold", pad_edge=False)
-    table.add_column("file", overflow="fold", ratio=1, min_width=16)
-    cols = ["format", "frames", "fps", "secs", "joints", "units"] + (["height"] if wide else [])
-    for col in cols:
-        table.add_column(col, no_wrap=True, justify="left" if col in ("format", "units") else "right")
-    for r in results:
-        name = _display_path(r["path"])
-        if "error" in r:
-            table.add_row(name, "[red]error[/red]", *[""] * (len(cols) - 1))
-            continue
-        # Marker files count markers in the same column, marked "mk".
-        count = str(r["joints"]) if r["kind"] == "skeleton" else f"[dim]{r['markers']} mk[/dim]"
-        row = [name, r["format"], str(r["frames"]), f"{r['fps']:g}", f"{r['duration_s']:.2f}",
-               count, r["units"]] + ([f"{r['height']:.3g}"] if wide else [])
-        table.add_row(*row)
-    console.print(table)
+def _print_info(paths, results):
+    from .info_table import display_base, print_info_table
+    named = [os.fspath(p) for p in paths]
+    print_info_table(results, display_base(named, [r["path"] for r in results]))
     for r in results:   # one plain line each on stderr, never wrapped to the table's width
         if "error" in r:
             click.echo(f"error: {r['error']}", err=True)
-
-
-def _display_path(path: str) -> str:
-    try:
-        rel = os.path.relpath(path)
-        return rel if not rel.startswith("..") else path
-    except ValueError:
-        return path
 
 
 @cli.command()
