@@ -71,21 +71,26 @@ def _fit(text: str, cells: int) -> str:
 def print_info_table(results: list[dict], base: str | None, console: Console | None = None) -> None:
     """The rows of `info` (ClipInfo.to_json() objects, or {"path", "error"})."""
     console = console or Console()
-    cols = ["format", "frames", "fps", "secs", "joints", "units"] + (["height"] if console.width >= 96 else [])
+    wide = console.width >= 96
+    cols = ["format", "frames", "fps", "secs", "joints", "units"] + (["height"] if wide else [])
     rows = [_cells(r, cols) for r in results]
-    names = [shown_path(r["path"], base) for r in results]
     others = sum(max([len(c)] + [cell_len(row[i].plain) for row in rows]) for i, c in enumerate(cols))
     width = max(MIN_FILE_WIDTH, console.width - others - _GAP * len(cols))
-    title = shown_path(base, None) if base else None
-    table = Table(box=box.SIMPLE_HEAD, show_edge=False, header_style="bold", pad_edge=False, padding=(0, 1, 0, 0),
-                  title=Text(middle_ellipsis(title + os.sep, console.width)) if title and title != "." else None,
-                  title_justify="left", title_style="bold")
+    table = Table(box=box.SIMPLE_HEAD, show_edge=False, header_style="bold", pad_edge=False,
+                  padding=(0, 1, 0, 0), title=_title(base, console.width), title_justify="left",
+                  title_style="bold")
     table.add_column("file", no_wrap=True, overflow="ellipsis", max_width=width)
     for col in cols:
         table.add_column(col, no_wrap=True, justify="left" if col in ("format", "units") else "right")
-    for name, row in zip(names, rows):
-        table.add_row(Text(middle_ellipsis(name, width)), *row)
+    for r, row in zip(results, rows):
+        table.add_row(Text(middle_ellipsis(shown_path(r["path"], base), width)), *row)
     console.print(table)
+
+
+def _title(base: str | None, width: int) -> Text | None:
+    """The folder the paths are under; none when it is the working folder."""
+    shown = shown_path(base, None) if base else "."
+    return None if shown == "." else Text(middle_ellipsis(shown + os.sep, width))
 
 
 def _cells(r: dict, cols: list[str]) -> list[Text]:
