@@ -264,3 +264,20 @@ def test_graph_build_and_walk_read_every_clip_with_the_reader_options(tmp_path):
 def test_clip_reading_commands_take_read_options(args):
     text = run(*args, "--help").output
     assert "--read-option KEY=VALUE" in text and "--asf" in text
+
+
+def test_a_plan_clip_names_its_own_reader_options(tmp_path):
+    """read = { asf = ... } in a [[clip]], a path relative to the plan's folder."""
+    a, b = _amcs_alone(tmp_path)
+    (tmp_path / "skel").mkdir()
+    (tmp_path / "skel" / "12.asf").write_bytes(ASF.read_bytes())
+    plan = tmp_path / "piece.toml"
+    clip = '[[clip]]\npath = "{}"\nread = {{ asf = "skel/12.asf" }}\n'
+    plan.write_text(clip.format(a.name) + 'out = 1.5\n\n' + clip.format(b.name) + 'in = 0.5\n')
+    res = run("choreo", plan, "-o", tmp_path / "x.bvh", "--json")
+    assert res.exit_code == 0, res.output
+    assert len(json.loads(res.stdout)["segments"]) == 2
+    plan.write_text(f'[[clip]]\npath = "{a.name}"\nread = {{ asf = true }}\n')
+    res = run("choreo", plan, "-o", tmp_path / "x.bvh")
+    assert res.exit_code == 1 and "clip 1.read: expected a table of reader options" in res.output
+    assert res.output.count("\n") == 1

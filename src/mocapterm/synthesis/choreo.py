@@ -14,6 +14,7 @@ A plan (see docs/synthesis.md for the full format)::
     path = "../shared/corpus/bvh/60_01_scaled.bvh"    # relative to the plan's folder
     in = "auto"              # where this clip is entered: "auto" (searched) or a time
     out = "12.5s"            # where it is left: "auto" or a time
+    read = { fps = 120 }     # reader options of this clip (paths relative to the plan's folder)
 
 Transitions are chosen clip after clip (greedy): the best window pair (search.py) that
 leaves every segment at least ``min_segment`` long, with fixed in/out times pinning the
@@ -49,7 +50,7 @@ MAX_PLAN_BYTES = 1 << 20
 DEFAULT_MIN_SEGMENT_S = 1.0
 CANDIDATES = 5          # transitions offered per seam to the auto window (cheapest smooth one wins)
 _OPTION_KEYS = {"method", "window", "tempo", "min_segment", "cleanup", "feet"}
-_CLIP_KEYS = {"path", "in", "out"}
+_CLIP_KEYS = {"path", "in", "out", "read"}
 
 
 @dataclass
@@ -57,6 +58,7 @@ class PlanClip:
     path: Path
     entry: float | None = None      # seconds, None for "auto"
     exit: float | None = None
+    read: dict = field(default_factory=dict)   # reader options, file paths relative to the plan
 
 
 @dataclass
@@ -158,11 +160,12 @@ def _clip(entry: dict, k: int, base: Path) -> PlanClip:
     where = f"clip {k + 1}"
     unknown = set(entry) - _CLIP_KEYS
     if unknown:
-        raise SynthesisError(f"{where}: unknown key(s) {', '.join(sorted(unknown))} (expected path, in, out)")
+        raise SynthesisError(f"{where}: unknown key(s) {', '.join(sorted(unknown))} (expected path, in, out, "
+                             "read)")
     if not isinstance(entry.get("path"), str) or not entry["path"]:
         raise SynthesisError(f"{where}: needs a path")
     p = Path(entry["path"])
-    clip = PlanClip(p if p.is_absolute() else base / p)
+    clip = PlanClip(p if p.is_absolute() else base / p, read=_read_options(entry.get("read", {}), where))
     for key, attr in (("in", "entry"), ("out", "exit")):
         value = entry.get(key, "auto")
         if not (isinstance(value, str) and value.strip().lower() == "auto"):
@@ -170,6 +173,29 @@ def _clip(entry: dict, k: int, base: Path) -> PlanClip:
     if clip.entry is not None and clip.exit is not None and clip.exit <= clip.entry:
         raise SynthesisError(f"{where}: out ({clip.exit:g} s) must come after in ({clip.entry:g} s)")
     return clip
+
+
+def _read_options(read, where: str) -> dict:
+    """A clip's ``read = { asf = "12.asf", fps = 60 }``: texts and numbers, checked by the
+    clip's format when it is read."""
+    ok = isinstance(read, dict) and all(isinstance(v, (str, int, float)) and not isinstance(v, bool)
+                                        for v in read.values())
+    if not ok:
+        raise SynthesisError(f"{where}.read: expected a table of reader options such as "
+                             f'{{ asf = "skeleton.asf" }}, got {read!r}')
+    return dict(read)
+
+
+def _clip_options(pc: PlanClip, base: Path, options: dict) -> dict:
+    """The command line's reader options, then the clip's (a relative file path in them is
+    relative to the plan's folder)."""
+    from .. import io
+    if not pc.read:
+        return options
+    declared = io.detect(pc.path).read_options or {}
+    own = {k: base / v if declared.get(k) is Path and not Path(v).is_absolute() else v
+           for k, v in pc.read.items()}
+    return {**options, **own}
 
 
 @dataclass
@@ -187,19 +213,22 @@ class ChoreoReport:
                 "segments": self.segments, "transitions": [s.to_json(self.fps) for s in self.seams]}
 
 
-def load_clips(plan: Plan, loader=None) -> list[Motion]:
-    """The plan's clips, each file read once, all on the first clip's skeleton, rate, unit."""
+def load_clips(plan: Plan, loader=None, read_options: dict | None = None) -> list[Motion]:
+    """The plan's clips, each file read once, all on the first clip's skeleton, rate, unit;
+    ``read_options`` go to every clip's reader (a clip's own ``read`` adds to them)."""
     from .. import io
     from ..core.markers import Markers
     load = loader or io.load
+    base = Path(plan.source).parent if plan.source != "<plan>" else Path(".")
     cache: dict[str, Motion] = {}
     clips = []
     for k, pc in enumerate(plan.clips):
-        key = os.fspath(pc.path)
+        if not pc.path.is_file():
+            raise SynthesisError(f"{plan.source}: clip {k + 1}: no such file {pc.path}")
+        options = _clip_options(pc, base, read_options or {})
+        key = repr((os.fspath(pc.path), sorted(options.items())))
         if key not in cache:
-            if not pc.path.is_file():
-                raise SynthesisError(f"{plan.source}: clip {k + 1}: no such file {pc.path}")
-            data = load(pc.path)
+            data = load(pc.path, **options)
             if isinstance(data, Markers):
                 raise SynthesisError(f"{plan.source}: clip {k + 1}: {pc.path} holds markers, not a skeleton")
             data.name = data.name or pc.path.name

@@ -197,7 +197,7 @@ def choreo(plan_path, output, report_path, as_json, read_options):
     from .pairing import SynthesisError
     plan = Plan.load(plan_path)
     try:   # what the plan asks that its clips cannot do: the error names the plan
-        clips = load_clips(plan, _reader(read_options))
+        clips = load_clips(plan, read_options=read_options)
         with _progress("transitions", not as_json) as update:
             motion, report = choreograph(plan, clips, progress=update)
     except SynthesisError as exc:
