@@ -193,4 +193,5 @@ def test_the_plan_in_the_docs_loads(tmp_path):
     plan = tmp_path / "piece.toml"
     plan.write_text(re.search(r"```toml\n(.*?)```", doc, re.S).group(1))
     loaded = Plan.load(plan)
-    assert len(loaded.clips) == 2 and loaded.tempo == 120
+    assert len(loaded.clips) == 3 and loaded.tempo == 120
+    assert loaded.clips[2].read == {"asf": "skeletons/12.asf"}
