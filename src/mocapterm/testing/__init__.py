@@ -24,8 +24,17 @@ Codec plugins (``mocapterm.codecs.Codec``)::
 
 checks decode(encode(x)) within the codec's declared error (bit-exact for a lossless one),
 random access (one chunk alone decodes to the same frames), and that truncated payloads
-raise CodecError and flipped bits or noise raise it or decode to a valid motion. Other
-plugins: ``check_loaded(kind, name)``.
+raise CodecError and flipped bits or noise raise it or decode to a valid motion.
+
+Renderer plugins::
+
+    class TestMyRenderer(RendererConformance):
+        renderer_name = "myrenderer"
+
+checks that ``available()`` is True or a reason (and a named unavailable renderer is
+refused with it), and, where it runs, that frames of a real clip the kit ships come out as
+uint8 RGB of the asked size with the figure where the camera sees it, and that another
+frame or an orbited camera changes the picture. Other plugins: ``check_loaded(kind, name)``.
 
 ``python_lines(fn, under=dir)`` counts the Python lines a call runs in your code, for a test
 that fails if reading grows by a Python loop a frame.
@@ -40,8 +49,11 @@ from .errors import ConformanceError, time_limit
 from .formats import (ACCEPT, check_garbage, check_info, check_round_trip, check_sniff_accepts,
                       check_sniff_rejects, check_truncated, foreign_samples)
 from .loaded import check_loaded
-from .suites import (FORMAT_CHECKS, CodecConformance, FormatConformance, check_registered,
-                     format_checks, run_format_check, written_samples)
+from .renderers import (check_available, check_figure_in_picture, check_frames_differ,
+                        check_orbit_changes_picture, check_renders_size,
+                        check_unavailable_is_refused, run_renderer_checks, sample_clip)
+from .suites import (FORMAT_CHECKS, CodecConformance, FormatConformance, RendererConformance,
+                     check_registered, format_checks, run_format_check, written_samples)
 from .synthetic import synthetic_data, synthetic_markers, synthetic_motion, synthetic_skeleton
 
 __all__ = [
@@ -51,4 +63,7 @@ __all__ = [
     "check_sniff_rejects", "check_truncated", "foreign_samples", "format_checks", "python_lines",
     "corruptions", "declared_error_cm", "run_format_check", "synthetic_data", "synthetic_markers", "synthetic_motion",
     "synthetic_skeleton", "time_limit", "written_samples",
+    "RendererConformance", "check_available", "check_figure_in_picture", "check_frames_differ",
+    "check_orbit_changes_picture", "check_renders_size", "check_unavailable_is_refused",
+    "run_renderer_checks", "sample_clip",
 ]

@@ -4,7 +4,7 @@
 sniffing and reading damaged files, a writer too for the round trip), and
 ``run_format_check(name, fmt, samples, directory)`` runs one over every sample. The
 project's own tests parametrize over them for every built-in format; plugin authors
-subclass ``FormatConformance`` and ``CodecConformance``.
+subclass ``FormatConformance``, ``CodecConformance`` and ``RendererConformance``.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from pathlib import Path
 
 from . import codecs as C
 from . import formats as F
+from . import renderers as R
 from .errors import ConformanceError
 from .loaded import check_loaded
 from .synthetic import synthetic_data, synthetic_motion
@@ -185,3 +186,56 @@ class CodecConformance:
         for params in self.params:
             for i, motion in enumerate(self._clips()[:-1]):
                 C.check_codec_corruption(codec, motion, params, seed=i)
+
+
+class RendererConformance:
+    """Subclass this in a test module (as ``TestMyRenderer``) and set ``renderer_name``;
+    pytest then runs the renderer half of the kit. ``clips``: real clips (paths, Motion or
+    Markers) to draw besides the kit's sample walk. A renderer that cannot run here must
+    say so cleanly; its drawing checks are then reported as skipped with its reason."""
+
+    renderer_name: str = ""
+    clips: tuple = ()
+
+    def _renderer(self):
+        if not self.renderer_name:
+            raise ConformanceError(f"{type(self).__name__}: set renderer_name")
+        renderer = R.resolve_renderer(self.renderer_name)
+        if not R.check_available(renderer):
+            import pytest
+            pytest.skip(f"{self.renderer_name} is not available here: {renderer.available()}")
+        return renderer
+
+    def _scenes(self):
+        return [R.scene_of(c) for c in (None, *self.clips)]
+
+    def test_registered(self):
+        check_loaded("renderers", self.renderer_name)
+
+    def test_unavailability_is_reported_cleanly(self):
+        renderer = R.resolve_renderer(self.renderer_name)
+        R.check_available(renderer)
+        R.check_unavailable_is_refused(renderer)
+
+    def test_renders_rgb_of_the_asked_size(self):
+        renderer = self._renderer()
+        for scene in self._scenes():
+            R.check_renders_size(renderer, scene.frame(0, label=False),
+                                 lambda size: R.camera_for(scene, size))
+
+    def test_figure_is_in_the_picture(self):
+        renderer = self._renderer()
+        for scene in self._scenes():
+            for size in R.SIZES:
+                R.check_figure_in_picture(renderer, scene.frame(0, label=False),
+                                          R.camera_for(scene, size), size)
+
+    def test_different_frames_differ(self):
+        renderer = self._renderer()
+        for scene in self._scenes():
+            R.check_frames_differ(renderer, scene)
+
+    def test_orbiting_the_camera_changes_the_picture(self):
+        renderer = self._renderer()
+        for scene in self._scenes():
+            R.check_orbit_changes_picture(renderer, scene)
