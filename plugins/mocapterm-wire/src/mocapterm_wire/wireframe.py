@@ -86,9 +86,9 @@ class Canvas:
 
     def __init__(self, width: int, height: int, background):
         self.width, self.height = width, height
-        self.color = np.empty((height * width, 3), np.float32)
-        self.color[:] = background
-        self.depth = np.full(height * width, DEPTH_NONE)
+        self.color = np.empty((height * width, 3), np.uint8)
+        self.color[:] = to_bytes(background)
+        self.depth = np.full(height * width, DEPTH_NONE, np.float32)
 
     def lines(self, p, q, dp, dq, color, radius: float) -> None:
         """Segments p-q (pixels) with end depths dp, dq and colours [S, 3], ``radius``
@@ -126,11 +126,15 @@ class Canvas:
         nearer = depth[which] < self.depth[index]
         index, which = index[nearer], which[nearer]
         self.depth[index] = depth[which]
-        self.color[index] = color[which]
+        self.color[index] = to_bytes(color[which])
 
     def rgb(self) -> np.ndarray:
-        image = self.color.reshape(self.height, self.width, 3)
-        return np.clip(image * 255.0 + 0.5, 0, 255).astype(np.uint8)
+        return self.color.reshape(self.height, self.width, 3)
+
+
+def to_bytes(color) -> np.ndarray:
+    """RGB in 0..1 as uint8."""
+    return np.clip(np.asarray(color, np.float32) * 255.0 + 0.5, 0, 255).astype(np.uint8)
 
 
 def clip_to_box(p, q, lo, hi):
