@@ -35,7 +35,8 @@ GIF_MAX_FPS = 50.0
 @click.option("--protocol", type=click.Choice(["auto", "halfblock", "sixel", "kitty"]), default="auto",
               show_default=True, help="Terminal picture protocol.")
 @click.option("--renderer", "renderer_name", default="auto", show_default=True,
-              help="gl, soft, or auto: the best that works here (a notice says when it falls back).")
+              help="gl, soft, a plugin's renderer (see mocapterm plugins), or auto: the best "
+                   "that works here (a notice says when it falls back).")
 @click.option("--png", type=click.Path(dir_okay=False, path_type=Path), help="Write the frame as a PNG.")
 @click.option("--gif", type=click.Path(dir_okay=False, path_type=Path), help="Write an animated GIF.")
 @click.option("--fps", type=float, help="GIF frames a second (default: the clip's, at most 25).")
