@@ -57,6 +57,8 @@ def test_the_nearer_bone_is_drawn_over_the_farther():
     ([0, 0, 3.99], [0, 0, -10]),        # from just in front of the eye to far behind the target
     ([0, 0, 10], [0, 0, 20]),           # wholly behind the eye
     ([-1e6, 0, 0], [1e6, 0, 0]),        # far beyond the picture's edges
+    ([np.nan, 0, 0], [1, 0, 0]),        # a bone with a missing end
+    ([np.nan, 0, 0], [np.nan, 0, 0]),   # a joint with no position
 ])
 def test_bones_crossing_the_eye_or_the_edges_are_cut_not_crashed(a, b):
     image = WireRenderer().render(frame_of(a, b), FRONT, (64, 48))

@@ -37,7 +37,7 @@ class WireRenderer:
         dot = (frame.a == frame.b).all(axis=1)
         bone = ~dot
         canvas.lines(*project.segments(frame.a[bone], frame.b[bone], frame.color[bone]), line_px)
-        centre, depth, keep = project.points(frame.a[dot])
+        centre, depth, keep = project.points(frame.a[dot])     # NaN compares False: dropped
         radius = np.clip(frame.radius[dot][keep] * camera.focal(height) / depth,
                          1.5 * line_px, 0.02 * min(width, height) + line_px)
         canvas.stamp(centre, depth, radius, frame.color[dot][keep])
@@ -96,6 +96,7 @@ class Canvas:
         margin = radius + 1.0
         p, q, t0, t1, ok = clip_to_box(p, q, (-margin, -margin),
                                        (self.width + margin, self.height + margin))
+        ok &= np.isfinite(p).all(axis=1) & np.isfinite(q).all(axis=1)    # no NaN ends
         p, q, t0, t1 = p[ok], q[ok], t0[ok], t1[ok]
         inv_p, inv_q = 1.0 / dp[ok], 1.0 / dq[ok]      # 1/depth is linear on the screen
         steps = np.ceil(np.abs(q - p).max(axis=1)).astype(np.intp) + 1
