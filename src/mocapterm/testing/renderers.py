@@ -74,9 +74,9 @@ def check_available(renderer) -> bool:
 def check_unavailable_is_refused(renderer) -> None:
     """An unavailable renderer asked for by name is a one-line UsageError with its reason."""
     from ..errors import UsageError
+    from ..plugins import get_registry
     from ..render.renderer import choose_renderer, reset_choice
     renderer = resolve_renderer(renderer)
-    from ..plugins import get_registry
     reason = renderer.available()
     reg = get_registry("renderers")
     if reason is True or renderer.name not in reg or reg.get(renderer.name) is not renderer:
