@@ -13,18 +13,24 @@ from mocapterm.testing import (ConformanceError, RendererConformance, check_avai
                                run_renderer_checks, sample_clip)
 from mocapterm.testing import renderers as kit
 
+from .conftest import SAMPLE_DATA
 from .plugin_support import fake_plugins  # noqa: F401
 
 SCENE = kit.scene_of()
 SIZE = kit.SIZES[0]
 
 
+MARKERS = SAMPLE_DATA / "btk_motek_ballet.trc"      # a real marker take besides the kit's walk
+
+
 class TestSoftConformance(RendererConformance):
     renderer_name = "soft"
+    clips = (MARKERS,)
 
 
 class TestGLConformance(RendererConformance):
     renderer_name = "gl"       # skipped with its reason where no EGL context can be made
+    clips = (MARKERS,)
 
 
 def test_the_kit_draws_a_real_clip_it_ships():
