@@ -152,3 +152,17 @@ def test_query_parse_keeps_negation_and_quotes():
     terms = parse_query('-tag:x "a b" fps:>=60').terms
     assert [(t.negate, t.key, t.value, t.quoted) for t in terms] == [
         (True, "tag", "x", False), (False, None, "a b", True), (False, "fps", ">=60", False)]
+
+
+def test_a_term_of_several_values_does_not_leak_its_or(tmp_path):
+    # tag:a,b is (a OR b), ANDed with the other terms; unparenthesized, the OR split the
+    # WHERE clause (and put the full-text MATCH where SQLite refuses it).
+    from mocapterm.library.query import parse_query
+    sql, _ = parse_query('walk tag:folk,draft format:bvh').to_sql("SELECT * FROM clips c", None)
+    where = sql.split(" WHERE ", 1)[1].split(" ORDER BY ")[0]
+    depth, top_level_or = 0, False
+    for i, ch in enumerate(where):
+        depth += ch == "("
+        depth -= ch == ")"
+        top_level_or |= depth == 0 and where.startswith(" OR ", i)
+    assert not top_level_or, where

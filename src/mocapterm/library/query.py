@@ -131,7 +131,8 @@ class _Compiler:
         return sql, params
 
     def _add(self, term: Term, cond: str, *params):
-        self.where.append(f"NOT ({cond})" if term.negate else cond)
+        # Parenthesized: a condition of several values is an OR, and the terms are ANDed.
+        self.where.append(f"NOT ({cond})" if term.negate else f"({cond})")
         self.params.extend(params)
 
     def _error(self, term: Term, expected: str) -> UsageError:
