@@ -105,9 +105,10 @@ async def test_enter_plays_the_clip_in_the_preview(archive):
         await pilot.pause(0.3)
         await pilot.press("space")
         assert not view.playing
+        await pilot.press("home")              # a slow machine may have played to the end
         frame = view.frame
         await pilot.press("right", "right")
-        assert view.frame == frame + 2
+        assert frame == 0 and view.frame == 2
         await pilot.press("escape")                    # back to the table
         assert app.focused is table(app)
 
