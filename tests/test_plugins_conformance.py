@@ -124,8 +124,12 @@ def test_builtin_codec_conformance(codec, corpus):
         return
     clip = io.load(corpus / "bvh" / "angry_13_000.bvh")
 
+    # By class and name, not identity: a test before this one may have rebuilt the registry.
+    entry = next(e for e in get_registry("codecs").entries
+                 if e.name == codec.name and type(e.obj) is type(codec))
+
     class Suite(suites.CodecConformance):
-        codec_name = get_registry("codecs").entry_of(codec).qualified
+        codec_name = entry.qualified
         motions = (clip,)
 
     s = Suite()

@@ -10,19 +10,11 @@
 Names are imported on first use, so loading the plugin (every CLI start) stays cheap.
 """
 
-import importlib
+from .._lazy import lazy_exports
 
 _EXPORTS = {
     "Camera": ".camera", "CameraSpec": ".framing", "auto_camera": ".framing",
     "Renderer": ".renderer", "choose_renderer": ".renderer", "draw": ".renderer",
     "renderers": ".renderer", "Frame": ".scene", "Scene": ".scene",
 }
-__all__ = sorted(_EXPORTS)
-
-
-def __getattr__(name):
-    if name not in _EXPORTS:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(_EXPORTS[name], __name__), name)
-    globals()[name] = value
-    return value
+__getattr__, __all__ = lazy_exports(__name__, _EXPORTS)

@@ -27,19 +27,11 @@ Everything here is pure computation (no terminal output), so it runs in any thre
 Names are imported on first use, so loading the built-in plugin (every CLI start) stays cheap.
 """
 
-import importlib
+from .._lazy import lazy_exports
 
 _EXPORTS = {
     "Synthesizer": ".base", "get_synthesizer": ".base", "synthesizer_names": ".base",
     "SynthesisError": ".pairing", "Candidate": ".search", "find_transitions": ".search",
     "SeamReport": ".judge", "compare_methods": ".transition", "make_transition": ".transition",
 }
-__all__ = sorted(_EXPORTS)
-
-
-def __getattr__(name):
-    if name not in _EXPORTS:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(_EXPORTS[name], __name__), name)
-    globals()[name] = value
-    return value
+__getattr__, __all__ = lazy_exports(__name__, _EXPORTS)
