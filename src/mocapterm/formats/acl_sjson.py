@@ -149,13 +149,8 @@ def _bones(doc: sjson.SObject, path):
     return names, np.array(parents, np.intp), vdist, bind
 
 
-def _tracks(doc: sjson.SObject, index: dict[str, int], n: int, path):
-    """Rotations [n, J, 4] (w, x, y, z), translations [n, J, 3], scales [n, J, 3] or None."""
-    j = len(index)
-    rot = np.zeros((n, j, 4))
-    rot[..., 0] = 1.0
-    trans = np.zeros((n, j, 3))
-    scales = None
+def _track_objects(doc: sjson.SObject, index: dict[str, int], path):
+    """(track object, bone name, bone index) of each track, checked to name a bone."""
     tracks = doc.get("tracks", [])
     if not isinstance(tracks, list) or isinstance(tracks, sjson.NumberRows):
         raise _fail(path, "expected 'tracks = [ ... ]' (an array of track objects)", doc.line_of("tracks"))
@@ -165,7 +160,17 @@ def _tracks(doc: sjson.SObject, index: dict[str, int], n: int, path):
         name = t.get("name")
         if name not in index:
             raise _fail(path, f"track {name!r} names no bone", t.line_of("name"))
-        b = index[name]
+        yield t, name, index[name]
+
+
+def _tracks(doc: sjson.SObject, index: dict[str, int], n: int, path):
+    """Rotations [n, J, 4] (w, x, y, z), translations [n, J, 3], scales [n, J, 3] or None."""
+    j = len(index)
+    rot = np.zeros((n, j, 4))
+    rot[..., 0] = 1.0
+    trans = np.zeros((n, j, 3))
+    scales = None
+    for t, name, b in _track_objects(doc, index, path):
         for key, width in _TRACKS:
             if key not in t:
                 continue
@@ -253,15 +258,7 @@ def _translation_summary(doc: sjson.SObject, index: dict[str, int], n: int, path
     """(first-sample translations [J, 3], animated-translation flags [J]) of the tracks,
     checking each track's sample count as _tracks does (not the rotations' lengths)."""
     offsets, moving = np.zeros((len(index), 3)), np.zeros(len(index), bool)
-    tracks = doc.get("tracks", [])
-    if not isinstance(tracks, list) or isinstance(tracks, sjson.NumberRows):
-        raise _fail(path, "expected 'tracks = [ ... ]' (an array of track objects)", doc.line_of("tracks"))
-    for t in tracks:
-        if not isinstance(t, sjson.SObject):
-            raise _fail(path, "expected a track object { name = ... }", getattr(t, "line", doc.line_of("tracks")))
-        name = t.get("name")
-        if name not in index:
-            raise _fail(path, f"track {name!r} names no bone", t.line_of("name"))
+    for t, name, b in _track_objects(doc, index, path):
         for key, width in _TRACKS:
             if key not in t:
                 continue
@@ -272,8 +269,8 @@ def _translation_summary(doc: sjson.SObject, index: dict[str, int], n: int, path
             else:
                 first, varies = _lazy_rows(v, width, n, what, path, key == "translations")
             if key == "translations" and n:
-                offsets[index[name]] = first
-                moving[index[name]] = varies
+                offsets[b] = first
+                moving[b] = varies
     return offsets, moving
 
 
