@@ -5,6 +5,7 @@ PYTHONPATH for a subprocess). importlib.metadata finds them as it finds real ins
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 import sys
 import textwrap
@@ -72,3 +73,28 @@ def pip_install_target(target: Path, *projects: Path) -> None:
                     "--no-build-isolation", "--disable-pip-version-check", "--target", str(target),
                     *map(str, projects)],
                    check=True, capture_output=True, text=True, timeout=300)
+
+
+def installed_site_fixture(project: Path):
+    """A module-scoped fixture: the plugin project pip-installed into a folder of its own."""
+    @pytest.fixture(scope="module")
+    def site(tmp_path_factory):
+        folder = tmp_path_factory.mktemp(f"{project.name}-site")
+        pip_install_target(folder, project)
+        yield folder
+        shutil.rmtree(folder, ignore_errors=True)
+    return site
+
+
+def plugin_entry(report: dict, name: str):
+    """The plugin called ``name`` in `mocapterm plugins --json`, or None."""
+    return next((p for p in report["plugins"] if p["name"] == name), None)
+
+
+def run_plugin_tests(site: Path, project: Path) -> subprocess.CompletedProcess:
+    """The plugin's own test suite, in a fresh interpreter that sees its install folder."""
+    paths = [str(site)] + ([os.environ["PYTHONPATH"]] if os.environ.get("PYTHONPATH") else [])
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(paths), "PYTHONDONTWRITEBYTECODE": "1"}
+    env.pop("MOCAPTERM_LOAD_PLUGINS", None)
+    return subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+                           str(project / "tests")], env=env, capture_output=True, text=True, timeout=300)

@@ -5,9 +5,7 @@ CSV and back, then uninstalled, leaving the test environment as it was."""
 from __future__ import annotations
 
 import json
-import os
 import shutil
-import subprocess
 import sys
 from importlib import metadata
 
@@ -19,7 +17,8 @@ from mocapterm.plugins import reload_plugins
 from mocapterm.testing import format_checks, run_format_check
 
 from .conftest import corpus_files
-from .plugin_support import ROOT, pip_install_target, run_cli
+from .plugin_support import (ROOT, installed_site_fixture, pip_install_target, plugin_entry,
+                             run_cli, run_plugin_tests)
 
 PLUGIN = ROOT / "plugins" / "mocapterm-csv"
 
@@ -29,15 +28,10 @@ def distributions() -> set[str]:
 
 
 def csv_entry(report: dict):
-    return next((p for p in report["plugins"] if p["name"] == "csv"), None)
+    return plugin_entry(report, "csv")
 
 
-@pytest.fixture(scope="module")
-def csv_site(tmp_path_factory):
-    site = tmp_path_factory.mktemp("csv-site")
-    pip_install_target(site, PLUGIN)
-    yield site
-    shutil.rmtree(site)
+csv_site = installed_site_fixture(PLUGIN)
 
 
 def test_install_see_convert_and_back_then_uninstall(tmp_path, corpus):
@@ -98,9 +92,6 @@ def test_the_kit_passes_on_csv_files_of_the_corpus(csv_site, corpus, tmp_path):
 
 
 def test_the_plugins_own_tests_pass_when_installed(csv_site):
-    env = {**os.environ, "PYTHONPATH": str(csv_site), "PYTHONDONTWRITEBYTECODE": "1"}
-    env.pop("MOCAPTERM_LOAD_PLUGINS", None)
-    done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(PLUGIN / "tests")],
-                          env=env, capture_output=True, text=True, timeout=300)
+    done = run_plugin_tests(csv_site, PLUGIN)
     assert done.returncode == 0, done.stdout[-3000:]
     assert " passed" in done.stdout and "failed" not in done.stdout

@@ -5,10 +5,6 @@ its declared bound and decompressing it, its own tests passing; absent without t
 from __future__ import annotations
 
 import json
-import os
-import shutil
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -16,21 +12,16 @@ import pytest
 from mocapterm import io
 from mocapterm.core import units
 
-from .plugin_support import ROOT, pip_install_target, run_cli
+from .plugin_support import ROOT, installed_site_fixture, plugin_entry, run_cli, run_plugin_tests
 
 PLUGIN = ROOT / "plugins" / "mocapterm-half"
 
 
 def half_entry(report: dict):
-    return next((p for p in report["plugins"] if p["name"] == "half"), None)
+    return plugin_entry(report, "half")
 
 
-@pytest.fixture(scope="module")
-def half_site(tmp_path_factory):
-    site = tmp_path_factory.mktemp("half-site")
-    pip_install_target(site, PLUGIN)
-    yield site
-    shutil.rmtree(site, ignore_errors=True)
+half_site = installed_site_fixture(PLUGIN)
 
 
 def test_installed_it_is_listed_and_compresses_within_its_bound(half_site, corpus, tmp_path):
@@ -55,9 +46,6 @@ def test_installed_it_is_listed_and_compresses_within_its_bound(half_site, corpu
 
 
 def test_the_plugins_own_tests_pass_when_installed(half_site):
-    env = {**os.environ, "PYTHONPATH": str(half_site), "PYTHONDONTWRITEBYTECODE": "1"}
-    env.pop("MOCAPTERM_LOAD_PLUGINS", None)
-    done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(PLUGIN / "tests")],
-                          env=env, capture_output=True, text=True, timeout=300)
+    done = run_plugin_tests(half_site, PLUGIN)
     assert done.returncode == 0, done.stdout[-3000:]
     assert " passed" in done.stdout and "failed" not in done.stdout

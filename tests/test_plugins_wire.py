@@ -5,29 +5,20 @@ it: pip into a folder of its own, seen by `mocapterm plugins`, drawing a corpus 
 from __future__ import annotations
 
 import json
-import os
-import shutil
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
-from .plugin_support import ROOT, pip_install_target, run_cli
+from .plugin_support import ROOT, installed_site_fixture, plugin_entry, run_cli, run_plugin_tests
 
 PLUGIN = ROOT / "plugins" / "mocapterm-wire"
 
 
 def wire_entry(report: dict):
-    return next((p for p in report["plugins"] if p["name"] == "wire"), None)
+    return plugin_entry(report, "wire")
 
 
-@pytest.fixture(scope="module")
-def wire_site(tmp_path_factory):
-    site = tmp_path_factory.mktemp("wire-site")
-    pip_install_target(site, PLUGIN)
-    yield site
-    shutil.rmtree(site, ignore_errors=True)
+wire_site = installed_site_fixture(PLUGIN)
 
 
 def test_installed_it_is_listed_and_previews_a_corpus_file(wire_site, corpus, tmp_path):
@@ -59,10 +50,6 @@ def test_without_it_asking_for_it_is_a_one_line_error(tmp_path, corpus):
 
 
 def test_the_plugins_own_tests_pass_when_installed(wire_site):
-    paths = [str(wire_site)] + ([os.environ["PYTHONPATH"]] if os.environ.get("PYTHONPATH") else [])
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(paths), "PYTHONDONTWRITEBYTECODE": "1"}
-    env.pop("MOCAPTERM_LOAD_PLUGINS", None)
-    done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(PLUGIN / "tests")],
-                          env=env, capture_output=True, text=True, timeout=300)
+    done = run_plugin_tests(wire_site, PLUGIN)
     assert done.returncode == 0, done.stdout[-3000:]
     assert " passed" in done.stdout and "failed" not in done.stdout
