@@ -28,7 +28,7 @@ CASES = {
     "mocapterm info small.bvh": ["-m", "mocapterm", "info", str(SMALL)],
     "mocapterm info --json small.bvh": ["-m", "mocapterm", "info", "--json", str(SMALL)],
     "scan worker start (formats ready)": [
-        "-c", "from mocapterm.library.workers import main; "
+        "-c", "from mocapterm.services.local import _serve; "
               "from mocapterm.plugins import get_registry; get_registry('formats')"],
 }
 

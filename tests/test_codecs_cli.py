@@ -21,7 +21,7 @@ def test_compress_decompress_to_bvh_and_acl(corpus, tmp_path):
     src = corpus / "acl" / "102_09.acl.sjson"
     r = run("compress", src, "-o", tmp_path / "c.mcz", "--max-error", "0.1mm", "--json")
     assert r.exit_code == 0, r.output
-    out = json.loads(r.stdout)
+    out = [json.loads(line) for line in r.stdout.splitlines()]    # one object a file
     assert out[0]["codec"] == "vbr" and out[0]["ratio_acl"] > 5
     r = run("decompress", tmp_path / "c.mcz", "-o", tmp_path / "back.acl.sjson")
     assert r.exit_code == 0, r.output
@@ -40,7 +40,7 @@ def test_compress_a_directory(corpus, tmp_path):
     out.mkdir()
     r = run("compress", src, "-o", out, "--codec", "lossless")
     assert r.exit_code == 0, r.output
-    assert sorted(p.name for p in out.iterdir()) == ["81_16.mcz", "90_10.mcz"]
+    assert sorted(p.name for p in out.iterdir()) == [".mocapterm", "81_16.mcz", "90_10.mcz"]   # .mocapterm: the ledger
 
 
 def test_compress_keeps_the_folders_and_never_writes_two_files_to_one(corpus, tmp_path):
@@ -67,7 +67,7 @@ def test_walking_a_directory_leaves_marker_files_out(corpus, tmp_path):
     out.mkdir()
     r = run("compress", src, "-o", out, "--codec", "lossless")
     assert r.exit_code == 0, r.output
-    assert [p.name for p in out.iterdir()] == ["81_16.mcz"]
+    assert sorted(p.name for p in out.iterdir()) == [".mocapterm", "81_16.mcz"]
     r = run("report", src, "--codec", "lossless", "--json")
     assert r.exit_code == 0, r.output
     assert [row["path"] for row in json.loads(r.stdout)] == [str(src / "81_16.acl.sjson"), "TOTAL"]

@@ -13,7 +13,6 @@ from .conftest import corpus_files
 from mocapterm import io
 from mocapterm.library import Catalog, scan
 from mocapterm.library import scanner as scan_module
-from mocapterm.library import workers
 
 
 def _archive(tmp_path, files, copies: int = 1):
@@ -145,7 +144,6 @@ def test_interrupted_scan_keeps_its_work_and_resumes(tmp_path, corpus_bvh, monke
 
 
 def test_parallel_workers_give_the_serial_rows(tmp_path, corpus_bvh, monkeypatch):
-    monkeypatch.setattr(scan_module, "PARALLEL_MIN", 2)
     monkeypatch.setattr(scan_module, "BATCH", 5)
     root = _archive(tmp_path, corpus_bvh[:8], copies=2)
     serial = scan(root, tmp_path / "serial.sqlite", workers=1)
@@ -156,16 +154,27 @@ def test_parallel_workers_give_the_serial_rows(tmp_path, corpus_bvh, monkeypatch
         assert sorted(map(key, s.search(""))) == sorted(map(key, p.search("")))
 
 
-def test_a_worker_that_dies_costs_only_its_file(tmp_path, corpus_bvh, monkeypatch):
-    """Workers that exit at once: each batch is split and every file recorded as crashed."""
-    dead = ["python3", "-c", "import sys; sys.exit(3)"]
-    real_popen = workers.subprocess.Popen
-    monkeypatch.setattr(workers, "_spawn", lambda validate: real_popen(
-        dead, stdin=workers.subprocess.PIPE, stdout=workers.subprocess.PIPE, text=True))
-    jobs = [[(str(f), f.name, None) for f in corpus_bvh[:3]], [(str(corpus_bvh[3]), "x.bvh", None)]]
-    results = [r for batch in workers.run_parallel(jobs, 2, False) for r in batch]
-    assert sorted(r["path"] for r in results) == sorted([f.name for f in corpus_bvh[:3]] + ["x.bvh"])
-    assert all("exit status 3" in r["error"] for r in results)
+def test_a_batch_that_kills_its_worker_costs_only_the_file_at_fault(tmp_path, corpus_bvh, monkeypatch):
+    """A probe that kills its worker: its batch is probed again file by file, and only the
+    file at fault is recorded with the cause; the others of its batch are catalogued."""
+    monkeypatch.setattr(scan_module, "BATCH", 3)
+    monkeypatch.setattr(scan_module, "probe_batch", killing_probe_batch)
+    root = _archive(tmp_path, corpus_bvh[:5])
+    (root / "kill_me.bvh").write_bytes(corpus_bvh[0].read_bytes())
+    report = scan(root, workers=2)
+    assert report.new == 6 and report.error_paths == ["kill_me.bvh"]
+    with Catalog(root / ".mocapterm" / "catalog.sqlite") as cat:
+        assert "SIGKILL" in cat.get("kill_me.bvh").error
+        assert all(c.error is None for c in cat.search("") if c.path != "kill_me.bvh")
+
+
+def killing_probe_batch(jobs, validate=False):
+    """probe_batch, except that a file named kill_me kills the process probing it."""
+    import signal
+    from mocapterm.library.probe import probe_batch
+    if any("kill_me" in rel for _, rel, _ in jobs):
+        os.kill(os.getpid(), signal.SIGKILL)
+    return probe_batch(jobs, validate)
 
 
 def test_broken_files_are_recorded_never_raised(tmp_path, corpus_bvh):

@@ -25,7 +25,7 @@ FORBIDDEN_TOPS = ("textual", "moderngl", "PIL", "rich", "sqlite3", "threadpoolct
 FORBIDDEN_MOCAPTERM = (
     "mocapterm.tui.app", "mocapterm.tui.screens", "mocapterm.tui.widgets",
     "mocapterm.render.gl", "mocapterm.render.soft", "mocapterm.render.scene",
-    "mocapterm.library.catalog", "mocapterm.library.scanner", "mocapterm.library.workers",
+    "mocapterm.library.catalog", "mocapterm.library.scanner", "mocapterm.services.local",
     "mocapterm.synthesis.search", "mocapterm.synthesis.blending", "mocapterm.synthesis.judge",
     "mocapterm.synthesis.transition", "mocapterm.synthesis.stitching", "mocapterm.core.ik",
 )

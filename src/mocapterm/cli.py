@@ -16,6 +16,7 @@ from pathlib import Path
 import click
 
 from . import __version__
+from .cli_batch import batch_options, show_batch
 from .cli_read_options import read_option_flags
 from .errors import MocaptermError, MocaptermWarning
 
@@ -64,6 +65,9 @@ class MocaptermGroup(click.Group):
             raise UserError(str(exc)) from exc
         except (click.ClickException, click.exceptions.Exit, click.exceptions.Abort, SystemExit):
             raise
+        except BrokenPipeError:     # `mocapterm ... | head`: the reader has all it wanted
+            sys.stdout = open(os.devnull, "w")
+            sys.exit(1)
         except KeyboardInterrupt:   # Ctrl-C: outputs are atomic, so nothing partial is left
             if ctx.meta.get("mocapterm.debug"):
                 raise
@@ -107,7 +111,8 @@ def _expand(paths) -> list[Path]:
 @click.option("--format", "format_name", help="Read as this format instead of detecting it (NAME or PLUGIN:NAME).")
 @click.option("--units", help="Override the length unit (m, cm, mm, in, ft, cmu).")
 @read_option_flags
-def info(paths, as_json, format_name, units, read_options):
+@batch_options
+def info(paths, as_json, format_name, units, read_options, ctx, fail_fast):
     """Metadata of motion files (directories are walked).
 
     JSON keys: path, format, kind, frames, fps, duration_s, units, height, up_axis,
@@ -115,30 +120,22 @@ def info(paths, as_json, format_name, units, read_options):
     marker files add markers, marker_names. A file that cannot be read gives
     {"path", "error"} and the exit status 1.
     """
-    from . import io
     from .core import units as _units
+    from .services import files as file_service
     from .errors import UsageError
     try:
         units = _units.canonical(units) if units else None
     except ValueError as exc:   # before any file: the option is wrong, not the files
         raise UsageError(str(exc)) from None
-    results, bad = [], False
-    for path in _expand(paths):
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", MocaptermWarning)
-                meta = io.info(path, format_name, **read_options)
-            if units:
-                meta.units = units
-            results.append(meta.to_json())
-        except MocaptermError as exc:
-            bad = True
-            results.append({"path": str(path), "error": str(exc)})
+    batch = file_service.info(ctx, paths, format_name=format_name, read_options=read_options,
+                                units=units, fail_fast=fail_fast)
+    results = [r.data if not r.failed else {"path": r.path, "error": r.message}
+               for r in batch.in_order()]
     if as_json:
         click.echo(json.dumps(results, indent=2))
     else:
         _print_info(paths, results)
-    if bad:
+    if batch.summary.failed:
         sys.exit(1)
 
 
@@ -152,22 +149,45 @@ def _print_info(paths, results):
 
 
 @cli.command()
-@click.argument("source", type=click.Path(exists=True, dir_okay=False, path_type=Path))
-@click.argument("target", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("--to", "to_format", help="Output format, NAME or PLUGIN:NAME (default: from TARGET's extension).")
+@click.argument("paths", nargs=-1, required=True, type=click.Path(path_type=Path))
+@click.option("-o", "--output", type=click.Path(path_type=Path),
+              help="The output file, or for several inputs or a folder the output folder "
+                   "(made if missing; the inputs' folders are kept under it).")
+@click.option("--to", "to_format", help="Output format, NAME or PLUGIN:NAME (default: from the output's extension).")
 @click.option("--from", "from_format", help="Input format, NAME or PLUGIN:NAME (default: detected).")
 @click.option("--units", help="Override the input's length unit.")
 @click.option("--precision", type=click.IntRange(1, 12), default=None,
               help="Decimals of text formats (default: the format's own).")
+@click.option("--force", is_flag=True, help="Convert again even where an output is up to date.")
+@click.option("--json", "as_json", is_flag=True, help="One JSON object a file as each is done.")
 @read_option_flags
-def convert(source, target, to_format, from_format, units, precision, read_options):
-    """Convert SOURCE into TARGET (skeleton -> skeleton, markers -> markers, skeleton ->
-    markers as joint positions). The output is written atomically."""
-    from . import io
-    data = io.load(source, from_format, units=units, **read_options)
-    opts = {} if precision is None else {"precision": precision}
-    fmt = io.save_as(data, target, to_format, **opts)
-    click.echo(f"{target}: {fmt.name}, {data.n_frames} frames", err=True)
+@batch_options
+def convert(paths, output, to_format, from_format, units, precision, force, as_json, read_options,
+            ctx, fail_fast):
+    """Convert SOURCE TARGET, or SOURCES... -o FOLDER --to FORMAT (skeleton -> skeleton,
+    markers -> markers, skeleton -> markers as joint positions). Outputs are written
+    atomically; run again, a batch skips the outputs that are up to date with their
+    sources."""
+    from .errors import UsageError
+    from .services.files import ConvertRequest, convert as convert_files
+    if output is None:
+        if len(paths) != 2:
+            raise UsageError("convert takes SOURCE TARGET, or SOURCES... -o OUTPUT")
+        paths, output = paths[:1], paths[1]
+        if output.is_dir() and not paths[0].is_dir():
+            raise UsageError(f"{output} is a folder: give the output file's name, or -o FOLDER --to FORMAT")
+    missing = next((p for p in paths if not os.path.lexists(p)), None)
+    if missing is not None:
+        raise UsageError(f"{missing} does not exist")
+    request = ConvertRequest(tuple(paths), output, to_format, from_format, units, precision,
+                             read_options, force)
+    batch = convert_files(ctx, request, fail_fast=fail_fast)
+    show_batch(batch, as_json=as_json, label="converting", line=_converted, single=batch.single)
+
+
+def _converted(result) -> str:
+    return f"{result.output}: {result.message}" if result.status == "done" else \
+        f"{result.output}: {result.message} (skipped)"
 
 
 @cli.command()
@@ -175,30 +195,27 @@ def convert(source, target, to_format, from_format, units, precision, read_optio
 @click.option("--json", "as_json", is_flag=True, help="Print a JSON array of results.")
 @click.option("--format", "format_name", help="Read as this format instead of detecting it (NAME or PLUGIN:NAME).")
 @read_option_flags
-def validate(paths, as_json, format_name, read_options):
+@batch_options
+def validate(paths, as_json, format_name, read_options, ctx, fail_fast):
     """Read files in full; print one line `path:line: reason` for each bad one.
 
     Exits 1 if any file is bad. Warnings (tolerated problems) are printed too but do not
     make a file bad.
     """
-    from . import io
-    results, bad = [], 0
-    for path in _expand(paths):
-        entry = {"path": str(path), "ok": True, "error": None, "warnings": []}
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", MocaptermWarning)
-                data = io.load(path, format_name, **read_options)
-            entry["warnings"] = list(data.meta.get("warnings", []))
-        except MocaptermError as exc:
-            entry.update(ok=False, error=str(exc))
-            bad += 1
+    from .services import files as file_service
+    batch = file_service.validate(ctx, paths, format_name=format_name,
+                                    read_options=read_options, fail_fast=fail_fast)
+    results = []
+    for r in batch.in_order():
+        entry = {"path": r.path, "ok": not r.failed, "error": r.message if r.failed else None,
+                 "warnings": r.data.get("warnings", [])}
         results.append(entry)
         if not as_json:
             if entry["error"]:
                 click.echo(entry["error"])
             for w in entry["warnings"]:
-                click.echo(f"{path}: warning: {_strip_path(w, path)}")
+                click.echo(f"{r.path}: warning: {_strip_path(w, r.path)}")
+    bad = batch.summary.failed
     if as_json:
         click.echo(json.dumps(results, indent=2))
     else:

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import click
 
+from ..cli_batch import batch_options, show_batch
 from ..cli_read_options import read_option_flags
 from ..errors import UsageError
 from ..plugins import hookimpl
@@ -55,69 +56,37 @@ def parse_params(items, codec_names, max_error: str | None) -> dict:
     return out
 
 
-def _progress():
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-    return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                    TimeElapsedColumn(), transient=True, disable=not sys.stderr.isatty())
-
-
 @click.command()
 @click.argument("inputs", nargs=-1, required=True, type=click.Path(exists=True, path_type=Path))
 @click.option("-o", "--output", required=True, type=click.Path(path_type=Path),
-              help="Output .mcz file (one input) or directory.")
+              help="Output .mcz file (one input), or folder (several inputs or a folder; made "
+                   "if missing, the inputs' folders kept under it).")
 @click.option("--codec", "codec_name", default="vbr", show_default=True, help="Codec to use.")
 @click.option("--max-error", help="Error bound for error-bounded codecs, e.g. 0.01cm (default: the codec's).")
 @click.option("--param", "param_items", multiple=True, help="Codec parameter key=value (repeatable).")
-@click.option("--json", "as_json", is_flag=True, help="Print a JSON array of results.")
+@click.option("--force", is_flag=True, help="Compress again even where a container is up to date.")
+@click.option("--json", "as_json", is_flag=True, help="One JSON object a file as each is done.")
 @read_option_flags
-def compress(inputs, output, codec_name, max_error, param_items, as_json, read_options):
-    """Compress motion files into .mcz containers (directories are walked)."""
-    import json
-    from . import container, get_codec
-    from .report import load_skeleton, report_files
+@batch_options
+def compress(inputs, output, codec_name, max_error, param_items, force, as_json, read_options,
+             ctx, fail_fast):
+    """Compress motion files into .mcz containers (directories are walked).
+
+    A batch keeps going past files that fail, names each at the end and exits 1; run
+    again, it skips the containers that are up to date with their sources."""
+    from . import get_codec
+    from ..services.compression import CompressRequest, compress as compress_files
     codec = get_codec(codec_name)
     params = parse_params(param_items, [codec.name], max_error)[codec.name]
-    files = report_files(inputs)
-    if not files:
-        raise UsageError("no motion files found in the inputs")
-    to_dir = output.is_dir() or len(files) > 1 or any(p.is_dir() for p in inputs)
-    if to_dir and not output.is_dir():
-        raise UsageError(f"{output}: several inputs need an existing output directory")
-    targets = _targets(inputs, files, output) if to_dir else {files[0]: output}
-    results = []
-    with _progress() as bar:
-        task = bar.add_task(f"compressing ({codec.name})", total=len(files))
-        for f in files:
-            target = targets[f]
-            target.parent.mkdir(parents=True, exist_ok=True)
-            motion = load_skeleton(f, **read_options)
-            enc = container.write(target, motion, codec.name, params)
-            raw = motion.n_joints * motion.n_frames * 40
-            results.append({"input": str(f), "output": str(target), "codec": codec.name,
-                            "payload_bytes": enc.payload_bytes, "file_bytes": target.stat().st_size,
-                            "ratio_acl": raw / enc.payload_bytes if enc.payload_bytes else 0.0})
-            bar.advance(task)
-            if not as_json:
-                click.echo(f"{f} -> {target}: {results[-1]['file_bytes']} bytes "
-                           f"({results[-1]['ratio_acl']:.1f}:1 on ACL's basis)", err=True)
-    if as_json:
-        click.echo(json.dumps(results, indent=2))
+    request = CompressRequest(tuple(inputs), output, codec.name, params, read_options, force)
+    batch = compress_files(ctx, request, fail_fast=fail_fast)
+    show_batch(batch, as_json=as_json, label=f"compressing ({codec.name})", line=_compressed,
+               single=batch.single)
 
 
-def _targets(inputs, files, output: Path) -> dict:
-    """Each file's .mcz in ``output``, in the folders it had under a directory named; two
-    files that would share one are refused before anything is written."""
-    dirs = [p for p in inputs if p.is_dir()]
-    out, seen = {}, {}
-    for f in files:
-        base = next((d for d in dirs if f.is_relative_to(d)), None)
-        folder = f.parent.relative_to(base) if base is not None else Path()
-        target = output / folder / (f.name.split(".")[0] + ".mcz")
-        if target in seen:
-            raise UsageError(f"{seen[target]} and {f} would both be written to {target}; "
-                             "compress them apart")
-        out[f], seen[target] = target, f
-    return out
+def _compressed(result) -> str:
+    note = "" if result.status == "done" else " (skipped)"
+    return f"{result.path} -> {result.output}: {result.message}{note}"
 
 
 @click.command()
@@ -154,24 +123,39 @@ def decompress(source, output, to_format, frames):
 @click.option("--markdown", "fmt", flag_value="markdown", help="A Markdown table.")
 @click.option("--max-error", help="Error bound for error-bounded codecs, e.g. 0.01cm.")
 @click.option("--param", "param_items", multiple=True, help="[codec.]key=value (repeatable).")
-@click.option("--jobs", type=click.IntRange(0, 64), default=0,
-              help="Worker processes (default 0: one per CPU core).")
 @read_option_flags
-def report(paths, codec_names, fmt, max_error, param_items, jobs, read_options):
-    """Ratios, sizes, errors and times of codecs on motion files, each and in total."""
+@batch_options
+def report(paths, codec_names, fmt, max_error, param_items, read_options, ctx, fail_fast):
+    """Ratios, sizes, errors and times of codecs on motion files, each and in total.
+
+    A file that fails gives a row with its error (and the exit status 1); the others go on."""
+    import threading
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
     from . import codec_names as installed, get_codec
-    from .report import run_report, to_csv, to_json, to_markdown, total_rows
+    from .report import to_csv, to_json, to_markdown, total_rows
+    from ..services.compression import report as run_report
     names = [get_codec(c).name for c in codec_names] or installed()
     params = parse_params(param_items, names, max_error)
     for c in names:
         get_codec(c).resolve(params[c])               # bad values fail before any work
-    with _progress() as bar:
-        task = bar.add_task("measuring", total=None)
-        rows = run_report(paths, names, params, jobs=jobs or os.cpu_count() or 1,
-                          read_options=read_options,
-                          progress=lambda done, total, row: bar.update(task, completed=done, total=total))
+    cancel = threading.Event()
+    bar = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                   TimeRemainingColumn(), console=Console(stderr=True), transient=True,
+                   disable=not sys.stderr.isatty())
+    task = bar.add_task("measuring", total=None)
+
+    def progress(done, total, row):
+        bar.update(task, completed=done, total=total)
+        if fail_fast and row.error:
+            cancel.set()
+
+    with bar:
+        rows = run_report(ctx, paths, names, params, read_options=read_options,
+                          progress=progress, cancel=cancel)
     if not rows:
         raise UsageError("no motion files found")
+    failed = sum(1 for r in rows if r.error)
     rows += total_rows(rows)
     if fmt == "json":
         click.echo(to_json(rows))
@@ -181,7 +165,7 @@ def report(paths, codec_names, fmt, max_error, param_items, jobs, read_options):
         click.echo(to_markdown(rows), nl=False)
     else:
         _print_rows(rows)
-    if any(r.error for r in rows):
+    if failed:
         sys.exit(1)
 
 

@@ -1,12 +1,16 @@
 """The catalogue: one SQLite file (WAL, FTS5) describing every motion file of an archive.
 
 Paths are stored relative to the archive root (posix separators) so an archive can move
-with its catalogue. A deleted file keeps its row (``deleted_at`` set) with its tags and
+with its catalogue. A path that is not valid UTF-8 is stored as its bytes (a BLOB) and
+comes back as the same ``str`` Python gave for it (``os.fsdecode``), so such files are
+catalogued like any other; their names are shown with the odd bytes escaped. Writes take
+the write lock when they begin (BEGIN IMMEDIATE), so two scans of one catalogue queue up. A deleted file keeps its row (``deleted_at`` set) with its tags and
 notes; a new file with the same content hash inherits them (a move or a rename).
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import sqlite3
@@ -94,6 +98,8 @@ class Clip:
     def from_row(cls, row: tuple) -> "Clip":
         """From a row of CLIP_COLUMNS, in that order (positional: this runs for every row)."""
         clip = cls(*row)
+        if isinstance(clip.path, bytes):
+            clip.path = os.fsdecode(clip.path)
         clip.tags = clip.tags.split() if clip.tags else []
         clip.validated = bool(clip.validated)
         return clip
@@ -106,6 +112,28 @@ class Clip:
         d = {f.name: getattr(self, f.name) for f in fields(self)}
         d["deleted"] = self.deleted
         return d
+
+
+def db_path(rel: str) -> str | bytes:
+    """How a relative path is stored: itself, or its bytes when it is not valid UTF-8."""
+    try:
+        rel.encode("utf-8")
+        return rel
+    except UnicodeEncodeError:
+        return os.fsencode(rel)
+
+
+def from_db_path(value: str | bytes) -> str:
+    return os.fsdecode(value) if isinstance(value, bytes) else value
+
+
+def display_text(text: str) -> str:
+    """Text that is valid UTF-8: undecodable bytes of a file name shown as \\xNN."""
+    try:
+        text.encode("utf-8")
+        return text
+    except UnicodeEncodeError:
+        return os.fsencode(text).decode("utf-8", "backslashreplace")
 
 
 CLIP_COLUMNS = tuple(f.name for f in fields(Clip))
@@ -171,6 +199,18 @@ class Catalog:
                              "(pass another --catalog)")
         return root
 
+    @contextlib.contextmanager
+    def _writing(self):
+        """One write transaction holding the write lock from its start, so a concurrent
+        scan waits instead of reading first and then failing on this one's inserts."""
+        self.db.execute("BEGIN IMMEDIATE")
+        try:
+            yield
+        except BaseException:
+            self.db.rollback()
+            raise
+        self.db.commit()
+
     def get_meta(self, key: str) -> str | None:
         row = self.db.execute("SELECT value FROM meta WHERE key = ?", (key,)).fetchone()
         return row[0] if row else None
@@ -207,7 +247,7 @@ class Catalog:
     def stat_index(self) -> dict[str, tuple[int, int, str | None, bool]]:
         """path -> (size, mtime_ns, hash, deleted) for every row."""
         rows = self.db.execute("SELECT path, size, mtime_ns, hash, deleted_at FROM clips")
-        return {p: (s, m, h, d is not None) for p, s, m, h, d in rows}
+        return {from_db_path(p): (s, m, h, d is not None) for p, s, m, h, d in rows}
 
     def record(self, results: list[dict]) -> None:
         """Write probe results (one transaction): insert or update, clear deletion, and let
@@ -215,10 +255,12 @@ class Catalog:
         now = time.time()
         cols = SCANNED_COLUMNS
         ids = []
-        with self.db:
+        with self._writing():
             for r in results:
                 values = [r.get(c, _SCANNED_DEFAULTS.get(c)) for c in cols]
-                row = self.db.execute("SELECT id FROM clips WHERE path = ?", (r["path"],)).fetchone()
+                values[cols.index("name")] = display_text(values[cols.index("name")] or "")
+                key = db_path(r["path"])
+                row = self.db.execute("SELECT id FROM clips WHERE path = ?", (key,)).fetchone()
                 if row:
                     self.db.execute(f"UPDATE clips SET {', '.join(c + ' = ?' for c in cols)}, "
                                     "scanned_at = ?, deleted_at = NULL WHERE id = ?",
@@ -227,7 +269,7 @@ class Catalog:
                 else:
                     clip_id = self.db.execute(
                         f"INSERT INTO clips(path, {', '.join(cols)}, scanned_at) VALUES "
-                        f"(?, {', '.join('?' * len(cols))}, ?)", [r["path"]] + values + [now]).lastrowid
+                        f"(?, {', '.join('?' * len(cols))}, ?)", [key] + values + [now]).lastrowid
                     if r.get("hash"):
                         self._inherit(clip_id, r["hash"])
                 self.db.execute("INSERT OR REPLACE INTO clip_text(id, joint_names, warnings) "
@@ -253,26 +295,27 @@ class Catalog:
             self.db.execute(f"DELETE FROM clips_fts WHERE rowid IN ({marks})", chunk)
             self.db.execute(
                 "INSERT INTO clips_fts(rowid, name, path, tags, note, joint_names) "
-                "SELECT c.id, c.name, c.path, c.tags, c.note, coalesce(t.joint_names, '') "
+                "SELECT c.id, c.name, CASE WHEN typeof(c.path) = 'blob' THEN c.name ELSE c.path END, "
+                "c.tags, c.note, coalesce(t.joint_names, '') "
                 f"FROM clips c LEFT JOIN clip_text t ON t.id = c.id WHERE c.id IN ({marks})", chunk)
 
     def touch(self, updates: list[tuple[str, int, int]]) -> None:
         """Files whose mtime changed but whose content did not: (path, size, mtime_ns)."""
-        with self.db:
+        with self._writing():
             self.db.executemany("UPDATE clips SET size = ?, mtime_ns = ?, deleted_at = NULL "
-                                "WHERE path = ?", [(s, m, p) for p, s, m in updates])
+                                "WHERE path = ?", [(s, m, db_path(p)) for p, s, m in updates])
 
     def mark_deleted(self, paths) -> int:
         now = time.time()
-        with self.db:
+        with self._writing():
             cur = self.db.executemany("UPDATE clips SET deleted_at = ? WHERE path = ? AND "
-                                      "deleted_at IS NULL", [(now, p) for p in paths])
+                                      "deleted_at IS NULL", [(now, db_path(p)) for p in paths])
         return cur.rowcount
 
     # --- reading ---------------------------------------------------------------------------
 
     def get(self, rel: str) -> Clip | None:
-        row = self.db.execute(_SELECT + " WHERE c.path = ?", (rel,)).fetchone()
+        row = self.db.execute(_SELECT + " WHERE c.path = ?", (db_path(rel),)).fetchone()
         return Clip.from_row(row) if row else None
 
     def get_by_id(self, clip_id: int) -> Clip | None:
@@ -303,7 +346,7 @@ class Catalog:
             prefix = rel_dir.rstrip("/") + "/"
             rows = self.db.execute("SELECT path FROM clips WHERE deleted_at IS NULL AND "
                                    "substr(path, 1, ?) = ? ORDER BY path", (len(prefix), prefix))
-        return [r[0] for r in rows]
+        return [from_db_path(r[0]) for r in rows]
 
     # --- what the user adds ----------------------------------------------------------------
 
@@ -322,24 +365,26 @@ class Catalog:
                 tags = set(self.require(rel).tags) - remove
                 tags.update(add)
                 out[rel] = sorted(tags)
-                self.db.execute("UPDATE clips SET tags = ? WHERE path = ?", (" ".join(out[rel]), rel))
+                self.db.execute("UPDATE clips SET tags = ? WHERE path = ?",
+                                (" ".join(out[rel]), db_path(rel)))
             self._reindex(self._ids(rels))
         return out
 
     def _ids(self, rels: list[str]) -> list[int]:
-        return [self.db.execute("SELECT id FROM clips WHERE path = ?", (r,)).fetchone()[0] for r in rels]
+        return [self.db.execute("SELECT id FROM clips WHERE path = ?", (db_path(r),)).fetchone()[0]
+                for r in rels]
 
     def set_note(self, rel: str, text: str) -> None:
         self.require(rel)
         with self.db:
-            self.db.execute("UPDATE clips SET note = ? WHERE path = ?", (text.strip(), rel))
+            self.db.execute("UPDATE clips SET note = ? WHERE path = ?", (text.strip(), db_path(rel)))
             self._reindex(self._ids([rel]))
 
     def set_ratio(self, rel: str, ratio: float, codec: str) -> None:
         """Record a compression ratio a report measured (shown in the library table)."""
         with self.db:
             self.db.execute("UPDATE clips SET ratio = ?, ratio_codec = ? WHERE path = ?",
-                            (float(ratio), codec, rel))
+                            (float(ratio), codec, db_path(rel)))
 
     def all_tags(self) -> list[tuple[str, int]]:
         counts: dict[str, int] = {}

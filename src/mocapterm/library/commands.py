@@ -9,6 +9,7 @@ from pathlib import Path
 
 import click
 
+from ..cli_batch import batch_options
 from ..plugins import hookimpl
 
 _CATALOG_OPTION = click.option(
@@ -20,17 +21,22 @@ _CATALOG_OPTION = click.option(
 @click.command()
 @click.argument("directory", type=click.Path(exists=True, file_okay=False, path_type=Path))
 @_CATALOG_OPTION
-@click.option("--workers", type=click.IntRange(1, 64), help="Worker processes (default: one a core).")
+@click.option("--workers", "legacy_workers", type=click.IntRange(1, 256), hidden=True,
+              help="The old name of --jobs.")
 @click.option("--validate", is_flag=True, help="Read every new or changed file in full and record what a full read rejects.")
 @click.option("--full", is_flag=True, help="Read every file again, changed or not.")
 @click.option("--all-files", is_flag=True, help="Sniff files whatever their extension.")
 @click.option("--json", "as_json", is_flag=True, help="Print the scan report as JSON.")
-def scan(directory, catalog, workers, validate, full, all_files, as_json):
+@batch_options
+def scan(directory, catalog, legacy_workers, validate, full, all_files, as_json, ctx, fail_fast):
     """Catalogue the motion files under DIRECTORY (incremental: only new or changed files
-    are read; an interrupted scan resumes where it stopped)."""
+    are read; an interrupted scan resumes where it stopped). A file that cannot be read is
+    catalogued with its error (`search has:error` lists them) and the scan goes on."""
     from .scanner import scan as run_scan
+    if legacy_workers:
+        ctx = ctx.with_runner(jobs=legacy_workers)
     with _progress("scanning", enabled=not as_json) as progress:
-        report = run_scan(directory, catalog, workers=workers, validate=validate, full=full,
+        report = run_scan(directory, catalog, ctx=ctx, validate=validate, full=full,
                           all_files=all_files, progress=progress)
     if as_json:
         click.echo(json.dumps(report.to_json(), indent=2))

@@ -1,9 +1,13 @@
-"""Scanning an archive into its catalogue: incremental, resumable, in parallel processes.
+"""Scanning an archive into its catalogue: incremental, resumable, on the job runner.
 
 A file is read again only when it is new, or its size or mtime changed and then its hash
-too (a touched file only gets its new mtime). Results are committed batch by batch, so an
-interrupted scan keeps what it did and the next scan resumes with the rest. Files gone
-from the disk are marked deleted (their tags and notes stay).
+too (a touched file only gets its new mtime). Files are probed in batches of ``BATCH`` on
+the application context's engine (local worker processes or a Dask cluster), and this
+process, the catalogue's one writer, commits each batch's rows as they come back, so an
+interrupted scan keeps what it did and the next scan resumes with the rest. A batch that
+fails as a whole (past the time or memory limit, or its worker lost) is probed again file
+by file, so only the file at fault is recorded with that error. Files gone from the disk
+are marked deleted (their tags and notes stay).
 """
 
 from __future__ import annotations
@@ -18,10 +22,8 @@ from pathlib import Path
 from ..errors import UsageError
 from .catalog import Catalog, default_catalog_path
 from .probe import probe_batch
-from .workers import run_parallel
 
-BATCH = 48              # files a worker call probes: amortises the process round trip
-PARALLEL_MIN = 64       # fewer jobs than this run in-process (no pool start-up)
+BATCH = 48              # files a task probes: amortises the round trip to a worker
 
 
 @dataclass
@@ -118,18 +120,24 @@ def plan(found: dict, index: dict, full: bool = False) -> tuple[list[_Job], int,
 
 
 def scan(root: str | os.PathLike, catalog: str | os.PathLike | None = None, *,
-         workers: int | None = None, validate: bool = False, full: bool = False,
+         ctx=None, workers: int | None = None, validate: bool = False, full: bool = False,
          all_files: bool = False, progress=None, cancel: threading.Event | None = None) -> ScanReport:
     """Bring the catalogue of ``root`` up to date; see the module docstring.
 
+    The probes run on ``ctx``'s engine (default: the active application context);
+    ``workers=1`` probes in this process instead, without workers or limits.
     ``progress(done, total)`` is called as files are read; setting ``cancel`` stops the scan
     after the batches in flight (everything recorded so far is kept).
     """
+    from ..services.context import active
     start = time.perf_counter()
     root = Path(root).resolve()
     cat_path = Path(catalog) if catalog else default_catalog_path(root)
     report = ScanReport(str(root), str(cat_path))
-    options = _Options(workers, validate, full, all_files, progress, cancel)
+    ctx = ctx or active()
+    if workers is not None and workers > 1:
+        ctx = ctx.with_runner(jobs=workers)
+    options = _Options(ctx, workers == 1, validate, full, all_files, progress, cancel)
     try:
         _scan_into(cat_path, root, report, options)
     except sqlite3.OperationalError as exc:     # locked by another writer past the timeout, disk full
@@ -140,7 +148,8 @@ def scan(root: str | os.PathLike, catalog: str | os.PathLike | None = None, *,
 
 @dataclass
 class _Options:
-    workers: int | None
+    ctx: object
+    inline: bool
     validate: bool
     full: bool
     all_files: bool
@@ -159,7 +168,7 @@ def _scan_into(cat_path: Path, root: Path, report: ScanReport, o: _Options) -> N
         if o.progress:
             o.progress(0, len(jobs))
         try:
-            for batch in _probe_all(jobs, o.workers, o.validate, o.cancel):
+            for batch in _probe_all(jobs, o):
                 _record(cat, batch, report, new, o.all_files)
                 done += len(batch)
                 if o.progress:
@@ -195,15 +204,47 @@ def _record(cat: Catalog, batch: list[dict], report: ScanReport, new: set[str],
         report.error_paths += bad
 
 
-def _probe_all(jobs: list[_Job], workers: int | None, validate: bool, cancel):
-    """Yield probe results batch by batch: in-process for a few files, else in workers."""
+def _probe_all(jobs: list[_Job], o: _Options):
+    """Yield probe results batch by batch, as batches complete."""
     batches = [[(j.path, j.rel, j.known_hash) for j in jobs[i:i + BATCH]]
                for i in range(0, len(jobs), BATCH)]
-    workers = workers or os.cpu_count() or 1
-    if workers > 1 and len(jobs) >= PARALLEL_MIN:
-        yield from run_parallel(batches, workers, validate, cancel)
+    if o.inline or (len(batches) == 1 and not o.ctx.runner.scheduler_address()):
+        for b in batches:
+            if o.cancel and o.cancel.is_set():
+                return
+            yield probe_batch(b, o.validate)
         return
-    for b in batches:
-        if cancel and cancel.is_set():
-            return
-        yield probe_batch(b, validate)
+    yield from _probe_on_engine(batches, o)
+
+
+def _probe_on_engine(batches: list[list], o: _Options):
+    from ..services.jobs import Task
+    by_key = {str(i): b for i, b in enumerate(batches)}
+    retry = []
+    with o.ctx.engine(len(batches)) as engine:
+        tasks = [Task(k, probe_batch, (b, o.validate)) for k, b in by_key.items()]
+        for outcome in engine.run(tasks, o.cancel):
+            if outcome.ok:
+                yield outcome.value
+            elif len(by_key[outcome.key]) == 1:
+                yield [_failed_row(by_key[outcome.key][0], outcome.error)]
+            else:
+                retry += [[job] for job in by_key[outcome.key]]
+        if retry and not (o.cancel and o.cancel.is_set()):
+            singles = {f"r{i}": b for i, b in enumerate(retry)}
+            tasks = [Task(k, probe_batch, (b, o.validate)) for k, b in singles.items()]
+            for outcome in engine.run(tasks, o.cancel):
+                yield outcome.value if outcome.ok else [_failed_row(singles[outcome.key][0], outcome.error)]
+
+
+def _failed_row(job: tuple, error: str) -> dict:
+    """The catalogue row of a file whose probe could not finish."""
+    path, rel, _ = job
+    try:
+        st = os.stat(path)
+        size, mtime = st.st_size, st.st_mtime_ns
+    except OSError:
+        return {"path": rel, "missing": True}
+    return {"path": rel, "name": os.path.basename(rel).split(".")[0] or os.path.basename(rel),
+            "size": size, "mtime_ns": mtime, "error": error, "warnings": "[]",
+            "n_warnings": 0, "joint_names": "[]", "validated": 0}

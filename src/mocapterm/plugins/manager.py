@@ -228,23 +228,17 @@ def _one_line(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
-_PLUGINS: Plugins | None = None
-
-
 def get_plugins() -> Plugins:
-    """The process-wide plugin set, loaded on first use."""
-    global _PLUGINS
-    if _PLUGINS is None:
-        _PLUGINS = Plugins()
-        from . import registry
-        registry.reset()
-    return _PLUGINS
+    """The plugin set of the active application context, loaded on first use."""
+    from ..services.context import active
+    return active().plugins
 
 
-def reload_plugins(**kwargs) -> Plugins:
-    """Load plugins again (after installing one, or changing MOCAPTERM_LOAD_PLUGINS)."""
-    global _PLUGINS
-    _PLUGINS = Plugins(**kwargs)
-    from . import registry
-    registry.reset()
-    return _PLUGINS
+def reload_plugins(builtins=None, entry_points: bool = True) -> Plugins:
+    """Load the active context's plugins again (after installing one, or changing
+    MOCAPTERM_LOAD_PLUGINS); ``builtins`` and ``entry_points`` as for :class:`Plugins`."""
+    from ..services.context import active
+    ctx = active()
+    ctx.builtins, ctx.entry_points = builtins, entry_points
+    ctx.reload()
+    return ctx.plugins

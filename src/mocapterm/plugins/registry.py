@@ -137,21 +137,17 @@ def _problem(kind: str, obj) -> str | None:
 
 # --- building ---------------------------------------------------------------------------------
 
-_CACHE: dict[str, Registry] = {}
-
-
 def reset():
-    _CACHE.clear()
+    """Forget the active context's registries (they are built again on next use)."""
+    from ..services.context import active
+    active().reload_registries()
 
 
 def get(kind: str) -> Registry:
-    """The registry of one kind of extension, built from the plugins' register_* hooks."""
-    if kind in _CACHE:
-        return _CACHE[kind]
-    if kind not in KINDS:
-        raise ValueError(f"unknown plugin kind {kind!r}")
-    _CACHE[kind] = build(kind, get_plugins())
-    return _CACHE[kind]
+    """The registry of one kind of extension in the active application context, built from
+    the plugins' register_* hooks on first use."""
+    from ..services.context import active
+    return active().registry(kind)
 
 
 def build(kind: str, plugins) -> Registry:

@@ -10,7 +10,6 @@ it had to fall back.
 from __future__ import annotations
 
 import sys
-import threading
 from typing import Callable, Protocol, runtime_checkable
 
 import numpy as np
@@ -39,10 +38,6 @@ def renderers() -> list[Renderer]:
     return sorted(get_registry("renderers"), key=lambda r: -int(getattr(r, "priority", 0)))
 
 
-_CHOSEN: dict[str, Renderer] = {}
-_LOCK = threading.Lock()
-
-
 def _stderr_notice(text: str) -> None:
     print(f"notice: {text}", file=sys.stderr, flush=True)
 
@@ -54,19 +49,17 @@ def choose_renderer(name: str | None = None,
     A named renderer that cannot run raises UsageError with the reason; in auto mode each
     unavailable better renderer is skipped with one ``notice`` line (once a process).
     """
+    from ..services.context import active
     key = name or "auto"
-    with _LOCK:
-        if key in _CHOSEN:
-            return _CHOSEN[key]
-        if key != "auto":
-            renderer = get_registry("renderers").get(key)
-            ok = renderer.available()
-            if ok is not True:
-                raise UsageError(f"renderer {key} is not available: {ok}")
-        else:
-            renderer = _best(notice)
-        _CHOSEN[key] = renderer
-        return renderer
+    return active().chosen_renderer(key, lambda: _named(key) if key != "auto" else _best(notice))
+
+
+def _named(name: str) -> Renderer:
+    renderer = get_registry("renderers").get(name)
+    ok = renderer.available()
+    if ok is not True:
+        raise UsageError(f"renderer {name} is not available: {ok}")
+    return renderer
 
 
 def _best(notice) -> Renderer:
@@ -82,9 +75,9 @@ def _best(notice) -> Renderer:
 
 
 def reset_choice() -> None:
-    """Forget the chosen renderers (after plugins changed; tests)."""
-    with _LOCK:
-        _CHOSEN.clear()
+    """Forget the renderers the active context chose (after plugins changed; tests)."""
+    from ..services.context import active
+    active().forget_renderers()
 
 
 def draw(renderer: Renderer, scene: Scene, camera: Camera, index: int, size: tuple[int, int],

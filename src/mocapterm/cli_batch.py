@@ -1,0 +1,172 @@
+"""What every batch command shares on the command line: the runner options, the progress
+display and the ending.
+
+Options (``batch_options``): ``--jobs N`` (worker processes, default one a core),
+``--scheduler tcp://HOST:PORT`` (a Dask cluster; or $MOCAPTERM_SCHEDULER), ``--timeout
+SECONDS`` and ``--memory-limit SIZE`` per file, ``--fail-fast``.
+
+Display (``show_batch``): on a terminal a rich progress bar on stderr (files, bytes, rate,
+time left) with one line per failed file printed above it; on a pipe, one plain line per
+file on stderr; with ``--json``, one JSON object per file on stdout as each completes.
+At the end one summary line (N done, M failed, K skipped), each failed file on its own
+line, and the exit status 1 if any failed.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import sys
+from collections.abc import Callable
+
+import click
+
+from .services.batch import Batch, FileResult
+from .services.context import RunnerSettings, active
+from .services.jobs import parse_bytes
+
+
+def batch_options(command):
+    """Add the runner options to a click command; it receives ``ctx`` (an AppContext with
+    those settings) and ``fail_fast``."""
+
+    @functools.wraps(command)
+    def wrapper(*args, jobs=None, scheduler=None, timeout=None, memory_limit=None, **kwargs):
+        settings = RunnerSettings(jobs=jobs or None, scheduler=scheduler, timeout_s=timeout,
+                                  memory_bytes=parse_bytes(memory_limit) if memory_limit else None)
+        ctx = active().with_runner(**settings.__dict__)
+        ctx.debug = bool(click.get_current_context().meta.get("mocapterm.debug"))
+        return command(*args, ctx=ctx, **kwargs)
+
+    for option in reversed(_OPTIONS):
+        wrapper = option(wrapper)
+    return wrapper
+
+
+_OPTIONS = (
+    click.option("--jobs", "-j", type=click.IntRange(0, 256), default=None,
+                 help="Worker processes (default 0: one a core)."),
+    click.option("--scheduler", metavar="tcp://HOST:PORT",
+                 help="Run on this Dask scheduler's workers (default: $MOCAPTERM_SCHEDULER, "
+                      "else local workers; docs/scale.md)."),
+    click.option("--timeout", type=click.FloatRange(0, min_open=True), default=None,
+                 help="Seconds one file may take before it is stopped and counted failed "
+                      "(default 300, or $MOCAPTERM_TIMEOUT)."),
+    click.option("--memory-limit", metavar="SIZE",
+                 help="Memory one file may take, e.g. 2GB (default: the machine's memory "
+                      "shared between the workers, at most 8GB)."),
+    click.option("--fail-fast", is_flag=True, help="Stop at the first file that fails."),
+)
+
+
+def show_batch(batch: Batch, *, as_json: bool = False, label: str = "working",
+               line: Callable[[FileResult], str] | None = None, single: bool = False) -> None:
+    """Run ``batch`` showing its progress (see the module docstring), print its summary and
+    exit 1 if a file failed (130 if interrupted). ``single``: one file named as such (not
+    a batch): its one line, or its error alone, and no summary."""
+    line = line or _default_line
+    if single:
+        return _show_one(batch, as_json, line)
+    tty = sys.stderr.isatty() and not as_json
+    with _Progress(label, batch, enabled=tty) as progress:
+        try:
+            for result in batch:
+                progress.advance(result)
+                if as_json:
+                    click.echo(json.dumps(result.to_json(), ensure_ascii=True))
+                elif result.failed:
+                    progress.echo(f"error: {printable(failure_line(result))}")
+                elif not tty:
+                    progress.echo(printable(line(result)))
+        except KeyboardInterrupt:
+            batch.cancel.set()
+            progress.echo("error: interrupted; run the same command again to go on")
+            _summarize(batch, as_json)
+            sys.exit(130)
+    _summarize(batch, as_json)
+    if batch.summary.failed:
+        sys.exit(1)
+
+
+def _show_one(batch: Batch, as_json: bool, line) -> None:
+    for result in batch:
+        if as_json:
+            click.echo(json.dumps(result.to_json(), ensure_ascii=True))
+        if result.failed:
+            click.echo(f"error: {printable(result.message)}", err=True)
+            sys.exit(1)
+        if not as_json:
+            click.echo(printable(line(result)), err=True)
+
+
+def failure_line(result: FileResult) -> str:
+    """``path: why``, once (reader errors already start with the file's name)."""
+    if result.message.startswith(result.path):
+        return result.message
+    return f"{result.path}: {result.message}"
+
+
+def _default_line(result: FileResult) -> str:
+    target = f" -> {result.output}" if result.output else ""
+    return f"{result.path}{target}: {result.status}" + (f" ({result.message})" if result.message else "")
+
+
+def _summarize(batch: Batch, as_json: bool) -> None:
+    summary = batch.summary
+    click.echo(f"{summary.line()} ({summary.elapsed_s:.1f} s)", err=True)
+    if not as_json and sys.stderr.isatty() and summary.failures:
+        click.echo("failed:", err=True)
+        for failure in summary.failures:
+            click.echo(f"  {printable(failure_line(failure))}", err=True)
+
+
+class _Progress:
+    """A rich progress bar on stderr (terminal only), with lines printed above it."""
+
+    def __init__(self, label: str, batch: Batch, enabled: bool):
+        self.label, self.batch, self.enabled = label, batch, enabled
+        self.bar = self.files = None
+
+    def __enter__(self):
+        if self.enabled:
+            from rich.console import Console
+            from rich.progress import (BarColumn, DownloadColumn, Progress, TextColumn,
+                                       TimeRemainingColumn, TransferSpeedColumn)
+            self.bar = Progress(TextColumn("{task.description}"), BarColumn(), DownloadColumn(),
+                                TransferSpeedColumn(), TimeRemainingColumn(),
+                                console=Console(stderr=True), transient=True)
+            self.bar.start()
+            total = self.batch.total_bytes or None
+            self.files = self.bar.add_task(self.label, total=total)
+            self.count = 0
+        return self
+
+    def advance(self, result: FileResult) -> None:
+        if self.bar is not None:
+            self.count += 1
+            self.bar.update(self.files, advance=result.size,
+                            description=f"{self.label} {self.count}/{self.batch.summary.total}")
+
+    def echo(self, text: str) -> None:
+        if self.bar is not None:
+            self.bar.console.print(text, markup=False, highlight=False, soft_wrap=True)
+        else:
+            click.echo(text, err=True)
+
+    def __exit__(self, *exc):
+        if self.bar is not None:
+            self.bar.stop()
+
+
+def printable(text: str) -> str:
+    """A file name as it may be shown: control characters and undecodable bytes escaped."""
+    out = []
+    for ch in text:
+        code = ord(ch)
+        if 0xDC80 <= code <= 0xDCFF:                    # an undecodable byte (surrogateescape)
+            out.append(f"\\x{code - 0xDC00:02x}")
+        elif code < 0x20 or code == 0x7F or 0x80 <= code < 0xA0:
+            out.append(repr(ch)[1:-1])
+        else:
+            out.append(ch)
+    return "".join(out)

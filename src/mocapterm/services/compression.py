@@ -1,0 +1,127 @@
+"""Compression over many files: compress into .mcz containers, decompress them, and the
+codec report (what each codec costs and loses on each file)."""
+
+from __future__ import annotations
+
+import os
+import threading
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..errors import UsageError
+from .batch import Batch, FileJob, run_jobs
+from .files import (_recorder, _show, _size, _skip_if_current, batch_targets, clip_files,
+                    is_batch, prepare_batch_folder)
+from .jobs import Outcome, Task
+from .ledger import Ledger
+
+
+@dataclass(frozen=True)
+class CompressRequest:
+    inputs: tuple[Path, ...]
+    output: Path
+    codec: str = "vbr"
+    params: dict = field(default_factory=dict)      # the codec's parameters (parsed)
+    read_options: dict = field(default_factory=dict)
+    force: bool = False
+
+    def settings(self) -> dict:
+        return {"op": "compress", "codec": self.codec, "params": self.params,
+                "read": {k: os.fspath(v) for k, v in self.read_options.items()}}
+
+
+def compress_task(source: str, target: str, codec: str, params: dict, read_options: dict,
+                  make_folder: bool = False) -> dict:
+    """One file into one .mcz container (written atomically; ``make_folder``: its folder
+    is made when missing, as a batch's subfolders are)."""
+    from ..codecs import container
+    from ..codecs.report import load_skeleton
+    from ..io import atomic_output
+    if make_folder:
+        Path(target).parent.mkdir(parents=True, exist_ok=True)
+    motion = load_skeleton(source, **read_options)
+    with atomic_output(target) as tmp:
+        enc = container.write(tmp, motion, codec, params)
+    raw = motion.n_joints * motion.n_frames * 40
+    return {"codec": codec, "frames": motion.n_frames, "payload_bytes": enc.payload_bytes,
+            "file_bytes": os.path.getsize(target),
+            "ratio_acl": raw / enc.payload_bytes if enc.payload_bytes else 0.0}
+
+
+def compress(ctx, request: CompressRequest, *, fail_fast: bool = False) -> Batch:
+    """Each skeleton file of the inputs into an .mcz container: ``output`` is the file for
+    one input, else a folder (made if missing) that gets the inputs' folder structure.
+    Containers up to date with their sources are skipped unless ``force``."""
+    from ..codecs import get_codec
+    codec = get_codec(request.codec)
+    codec.resolve(request.params)                   # bad values fail before any work
+    files = clip_files(request.inputs, kinds=("skeleton",))
+    files = [f for f in files if not f.name.lower().endswith(".mcz")]
+    if not files:
+        raise UsageError("no motion files found in the inputs")
+    if is_batch(request.inputs, files, request.output):
+        targets = batch_targets(request.inputs, files, request.output, ".mcz")
+        ledger = Ledger.open(prepare_batch_folder(request.output))
+    else:
+        targets, ledger = {files[0]: request.output}, None
+    settings = request.settings()
+    jobs = []
+    for f, target in targets.items():
+        known = _skip_if_current(ledger, f, target, settings, request.force)
+        args = (_show(f), _show(target), codec.name, request.params, request.read_options,
+                ledger is not None)
+        jobs.append(FileJob(_show(f), Task(_show(f), compress_task, args), known, _size(f)))
+    describe = lambda d: f"{d['file_bytes']} bytes ({d['ratio_acl']:.1f}:1 on ACL's basis)"  # noqa: E731
+    batch = run_jobs(ctx, jobs, _recorder(ledger, targets, settings, describe), fail_fast=fail_fast)
+    batch.single = ledger is None
+    return batch
+
+
+# --- decompress ---------------------------------------------------------------------------
+
+def parse_frames(text: str | None) -> tuple[int, int | None] | None:
+    """'START:STOP' (either may be left out) -> (start, stop or None); None for no text."""
+    if not text:
+        return None
+    a, sep, b = text.partition(":")
+    try:
+        start, stop = int(a or 0), (int(b) if b else None)
+    except ValueError:
+        raise UsageError(f"--frames expects START:STOP, got {text!r}") from None
+    if not sep or start < 0 or (stop is not None and stop < 0):
+        raise UsageError(f"--frames expects START:STOP of frames from 0, got {text!r}")
+    return start, stop
+
+
+# --- the codec report ---------------------------------------------------------------------
+
+def report(ctx, paths, codecs: list[str], params: dict | None = None, *,
+           read_options: dict | None = None, progress=None,
+           cancel: threading.Event | None = None) -> list:
+    """Report rows for every (file, codec), in file then codec order (see
+    ``mocapterm.codecs.report``). Each (file, codec) is one task on the context's engine;
+    ``progress(done, total, row)`` is called as rows come in; setting ``cancel`` stops
+    handing out tasks (the rows done so far come back). A file that fails gives a row with
+    ``error`` set, also when its task ran out of time or memory."""
+    from ..codecs.report import ReportRow, measure, report_files
+    params, read_options = params or {}, read_options or {}
+    files = report_files(paths)
+    tasks = [Task(f"{i}", measure, (str(f), c, params.get(c, {}), read_options))
+             for i, (f, c) in enumerate((f, c) for f in files for c in codecs)]
+    jobs = [FileJob(t.args[0], t, size=_size(Path(t.args[0]))) for t in tasks]
+    rows: list = [None] * len(tasks)
+    done = 0
+
+    def finish(job: FileJob, outcome: Outcome):
+        from .batch import DONE, FAILED, FileResult
+        nonlocal done
+        row = outcome.value if outcome.ok else ReportRow(job.task.args[0], job.task.args[1],
+                                                         error=outcome.error)
+        rows[int(job.task.key)] = row
+        done += 1
+        if progress:
+            progress(done, len(rows), row)
+        return FileResult(job.path, FAILED if row.error else DONE, row.error or "", size=job.size)
+
+    run_jobs(ctx, jobs, finish, cancel=cancel).run()
+    return [r for r in rows if r is not None]

@@ -1,0 +1,215 @@
+"""Finding the clips of a batch, and the per-file operations on them: info, validate, convert.
+
+Directories are walked for the files a reading format claims. A file that only describes
+the skeleton of its neighbours (an ASF skeleton beside its AMC takes) is not a clip of its
+own, so batches leave it out (its takes read it).
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..errors import MocaptermWarning, UsageError
+from .batch import FAILED, SKIPPED, Batch, FileJob, FileResult, result_of, run_jobs
+from .jobs import Task
+from .ledger import Ledger
+
+
+def clip_files(paths: Iterable, kinds: tuple[str, ...] = ("skeleton", "markers")) -> list[Path]:
+    """The files named, and under directories the clips of ``kinds`` (companions left out)."""
+    from ..io import _suffixes, formats, iter_motion_files
+    readers = [f for f in formats() if f.can_read]
+    wanted = {e for f in readers if f.kind in kinds for e in f.extensions}
+    companions = {e: getattr(f, "companion_of", ()) for f in readers for e in f.extensions}
+    out = []
+    for p in map(Path, paths):
+        if not p.is_dir():
+            out.append(p)
+            continue
+        walked = [f for f in iter_motion_files([p]) if any(s in wanted for s in _suffixes(f))]
+        out += [f for f in walked if not _is_companion(f, companions)]
+    return out
+
+
+def _is_companion(path: Path, companions: dict) -> bool:
+    ext = path.suffix.lower()
+    takes = companions.get(ext, ())
+    return bool(takes) and any(sib.suffix.lower() in takes for sib in path.parent.iterdir())
+
+
+def _size(path: Path) -> int:
+    try:
+        return path.stat().st_size
+    except OSError:
+        return 0
+
+
+def _show(path) -> str:
+    return os.fspath(path)
+
+
+# --- info ---------------------------------------------------------------------------------
+
+INFO_INLINE = 16    # metadata reads take milliseconds: a few run here, not in workers
+
+def info_task(path: str, format_name: str | None, read_options: dict, units: str | None) -> dict:
+    from .. import io
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", MocaptermWarning)
+        meta = io.info(path, format_name, **read_options)
+    if units:
+        meta.units = units
+    return meta.to_json()
+
+
+def info(ctx, paths, *, format_name: str | None = None, read_options: dict | None = None,
+         units: str | None = None, fail_fast: bool = False) -> Batch:
+    """Metadata of each file (``FileResult.data`` is its ``info --json`` object)."""
+    files = clip_files(paths)
+    jobs = [FileJob(_show(f), Task(_show(f), info_task, (_show(f), format_name, read_options or {}, units)),
+                    size=_size(f)) for f in files]
+    return run_jobs(ctx, jobs, result_of, fail_fast=fail_fast, inline_up_to=INFO_INLINE)
+
+
+# --- validate -----------------------------------------------------------------------------
+
+def validate_task(path: str, format_name: str | None, read_options: dict) -> dict:
+    from .. import io
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", MocaptermWarning)
+        data = io.load(path, format_name, **read_options)
+    return {"warnings": list(data.meta.get("warnings", []))}
+
+
+def validate(ctx, paths, *, format_name: str | None = None, read_options: dict | None = None,
+             fail_fast: bool = False) -> Batch:
+    """Each file read in full; its reader's warnings in ``data["warnings"]``."""
+    files = clip_files(paths)
+    jobs = [FileJob(_show(f), Task(_show(f), validate_task, (_show(f), format_name, read_options or {})),
+                    size=_size(f)) for f in files]
+    return run_jobs(ctx, jobs, result_of, fail_fast=fail_fast)
+
+
+# --- convert ------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class ConvertRequest:
+    inputs: tuple[Path, ...]
+    output: Path
+    to_format: str | None = None
+    from_format: str | None = None
+    units: str | None = None
+    precision: int | None = None
+    read_options: dict = field(default_factory=dict)
+    force: bool = False
+
+    def settings(self) -> dict:
+        """What makes two runs' outputs differ (a change redoes the files)."""
+        return {"op": "convert", "to": self.to_format, "from": self.from_format,
+                "units": self.units, "precision": self.precision,
+                "read": {k: os.fspath(v) for k, v in self.read_options.items()}}
+
+
+def convert_task(source: str, target: str, to_format: str | None, from_format: str | None,
+                 units: str | None, precision: int | None, read_options: dict,
+                 make_folder: bool = False) -> dict:
+    from .. import io
+    if make_folder:
+        Path(target).parent.mkdir(parents=True, exist_ok=True)
+    data = io.load(source, from_format, units=units, **read_options)
+    opts = {} if precision is None else {"precision": precision}
+    fmt = io.save_as(data, target, to_format, **opts)
+    return {"format": fmt.name, "frames": data.n_frames, "bytes": os.path.getsize(target)}
+
+
+def convert(ctx, request: ConvertRequest, *, fail_fast: bool = False) -> Batch:
+    """Each input converted into ``request.output`` (a file for one input, else a folder
+    that gets the inputs' folder structure); outputs up to date with their sources are
+    skipped unless ``force``."""
+    from ..io import format_named
+    files = clip_files(request.inputs)
+    if not files:
+        raise UsageError("no motion files found in the inputs")
+    if is_batch(request.inputs, files, request.output):
+        if not request.to_format:
+            raise UsageError("converting several files needs --to FORMAT (the format of the outputs)")
+        ext = format_named(request.to_format).extensions[0]
+        targets = batch_targets(request.inputs, files, request.output, ext)
+        ledger = Ledger.open(prepare_batch_folder(request.output))
+    else:
+        targets, ledger = {files[0]: request.output}, None
+    settings = request.settings()
+    jobs = []
+    for f, target in targets.items():
+        known = _skip_if_current(ledger, f, target, settings, request.force)
+        args = (_show(f), _show(target), request.to_format, request.from_format, request.units,
+                request.precision, request.read_options, ledger is not None)
+        jobs.append(FileJob(_show(f), Task(_show(f), convert_task, args), known, _size(f)))
+    batch = run_jobs(ctx, jobs, _recorder(ledger, targets, settings,
+                                          lambda d: f"{d['format']}, {d['frames']} frames"),
+                     fail_fast=fail_fast)
+    batch.single = ledger is None
+    return batch
+
+
+# --- shared by the batches that write one output a file ---------------------------------------
+
+def is_batch(inputs, files, output: Path) -> bool:
+    return output.is_dir() or len(files) > 1 or any(Path(p).is_dir() for p in inputs)
+
+
+def prepare_batch_folder(output: Path) -> Path:
+    """A batch's output folder, made (with its parents) when missing."""
+    if output.exists() and not output.is_dir():
+        raise UsageError(f"{output} is a file, not a folder: several inputs need an output folder")
+    try:
+        output.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"{output}: cannot make the output folder ({exc.strerror or exc})") from None
+    return output
+
+
+def batch_targets(inputs, files, output: Path, ext: str) -> dict[Path, Path]:
+    """Each file's output in ``output``, in the folders it had under a directory named; two
+    files that would share one output are refused before anything is written."""
+    dirs = [Path(p) for p in inputs if Path(p).is_dir()]
+    out, seen = {}, {}
+    for f in files:
+        base = next((d for d in dirs if f.is_relative_to(d)), None)
+        folder = f.parent.relative_to(base) if base is not None else Path()
+        target = output / folder / (f.name.split(".")[0] + ext)
+        if target in seen:
+            raise UsageError(f"{seen[target]} and {f} would both be written to {target}; "
+                             "give them apart")
+        out[f], seen[target] = target, f
+    return out
+
+
+def _skip_if_current(ledger: Ledger | None, source: Path, target: Path, settings: dict,
+                     force: bool) -> FileResult | None:
+    if ledger is None or force:
+        return None
+    try:
+        if ledger.is_current(source, target, settings):
+            return FileResult(_show(source), SKIPPED, "up to date", output=_show(target),
+                              size=_size(source))
+    except OSError as exc:
+        return FileResult(_show(source), FAILED, f"cannot read: {exc.strerror or exc}")
+    return None
+
+
+def _recorder(ledger: Ledger | None, targets: dict, settings: dict, describe):
+    """The ``finish`` of a writing batch: the result, and the ledger entry of a done file."""
+    by_name = {_show(f): t for f, t in targets.items()}
+
+    def finish(job: FileJob, outcome) -> FileResult:
+        target = by_name[job.path]
+        result = result_of(job, outcome, describe, output=_show(target))
+        if ledger is not None and not result.failed:
+            ledger.record(Path(job.path), target, settings)
+        return result
+    return finish

@@ -1,0 +1,94 @@
+"""The ledger of a batch's output folder: which outputs are up to date with their sources.
+
+One JSON line per output written, appended as each file is done (``.mocapterm/outputs.jsonl``
+in the output folder), so a batch that was interrupted, even by SIGKILL, goes on where it
+stopped: an output is up to date when it is still the file that was written (size and
+mtime), made with the same settings, from a source whose size and mtime, or else content
+hash, are the recorded ones. A torn last line (a kill mid-write) is ignored.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+LEDGER_DIR = ".mocapterm"
+LEDGER_NAME = "outputs.jsonl"
+
+
+def file_hash(path: Path) -> str:
+    with open(path, "rb") as f:
+        return hashlib.file_digest(f, "sha256").hexdigest()
+
+
+def settings_key(settings: dict) -> str:
+    text = json.dumps(settings, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+@dataclass
+class Ledger:
+    folder: Path
+    entries: dict[str, dict] = field(default_factory=dict)
+
+    @property
+    def path(self) -> Path:
+        return self.folder / LEDGER_DIR / LEDGER_NAME
+
+    @classmethod
+    def open(cls, folder: Path) -> "Ledger":
+        ledger = cls(Path(folder))
+        try:
+            with open(ledger.path, encoding="utf-8", errors="surrogateescape") as f:
+                for line in f:
+                    entry = _entry(line)
+                    if entry:
+                        ledger.entries[entry["target"]] = entry
+        except FileNotFoundError:
+            pass
+        return ledger
+
+    def _key(self, target: Path) -> str:
+        return os.path.relpath(os.path.abspath(target), os.path.abspath(self.folder))
+
+    def is_current(self, source: Path, target: Path, settings: dict) -> bool:
+        """True when ``target`` was made from ``source`` as it is now, with ``settings``."""
+        entry = self.entries.get(self._key(target))
+        if entry is None or entry["settings"] != settings_key(settings):
+            return False
+        try:
+            out = target.stat()
+        except OSError:
+            return False
+        if (out.st_size, out.st_mtime_ns) != (entry["target_size"], entry["target_mtime_ns"]):
+            return False
+        src = source.stat()
+        if (src.st_size, src.st_mtime_ns) == (entry["size"], entry["mtime_ns"]):
+            return True
+        return src.st_size == entry["size"] and file_hash(source) == entry["sha256"]
+
+    def record(self, source: Path, target: Path, settings: dict) -> None:
+        """Append the entry of an output just written."""
+        src, out = source.stat(), target.stat()
+        entry = {"target": self._key(target), "source": os.path.abspath(source),
+                 "size": src.st_size, "mtime_ns": src.st_mtime_ns, "sha256": file_hash(source),
+                 "settings": settings_key(settings), "target_size": out.st_size,
+                 "target_mtime_ns": out.st_mtime_ns}
+        self.entries[entry["target"]] = entry
+        self.path.parent.mkdir(exist_ok=True)
+        with open(self.path, "a", encoding="utf-8", errors="surrogateescape") as f:
+            f.write(json.dumps(entry, ensure_ascii=False) + "\n")
+
+
+_KEYS = {"target", "source", "size", "mtime_ns", "sha256", "settings", "target_size", "target_mtime_ns"}
+
+
+def _entry(line: str) -> dict | None:
+    try:
+        entry = json.loads(line)
+    except ValueError:
+        return None
+    return entry if isinstance(entry, dict) and _KEYS <= entry.keys() else None
