@@ -8,7 +8,7 @@ import pytest
 from textual.widgets._footer import FooterKey
 
 from mocapterm.tui.app import MocaptermApp
-from mocapterm.tui.integrations import Missing, motion_view_class, report_jobs
+from mocapterm.render.widget import MotionView
 from mocapterm.tui.screens import compression, transition
 from .test_tui_screens import fake_report, with_codecs
 from .tui_helpers import make_archive, settle, text_of
@@ -61,18 +61,13 @@ async def test_hidden_keys_are_in_the_palette(archive):
 @pytest.mark.parametrize("screen", [compression.CompressionScreen, transition.TransitionScreen])
 def test_no_screen_key_is_shadowed_by_the_player(screen):
     """A focused widget's key wins: the player's keys must not be the screen's own there."""
-    view = motion_view_class()
-    if isinstance(view, Missing):
-        pytest.skip("the preview plugin is not installed")
-    player = {k.strip() for b in view.BINDINGS for k in b.key.split(",")}
+    player = {k.strip() for b in MotionView.BINDINGS for k in b.key.split(",")}
     own = {k.strip() for b in screen.BINDINGS for k in b.key.split(",")}
     assert not (player & own - {"escape"})
 
 
 @pytest.mark.asyncio
 async def test_run_report_works_with_the_preview_focused(archive, monkeypatch):
-    if isinstance(motion_view_class(), Missing):
-        pytest.skip("the preview plugin is not installed")
     with_codecs(monkeypatch)
     app = MocaptermApp(archive, scan_on_start=False)
     async with app.run_test(size=(120, 40)) as pilot:
@@ -85,32 +80,26 @@ async def test_run_report_works_with_the_preview_focused(archive, monkeypatch):
 
 
 @pytest.mark.asyncio
-async def test_a_report_runs_on_the_cores(archive, monkeypatch):
+async def test_a_report_runs_on_the_apps_job_runner(archive, monkeypatch):
+    """The screen hands the report to the app's context, whose runner uses every core."""
     calls = []
 
-    def runner(paths, codecs, params, progress=None, cancel=None, jobs=1):
-        calls.append(jobs)
+    def runner(ctx, paths, codecs, params, progress=None, cancel=None):
+        calls.append(ctx)
         rows = []
         for i, path in enumerate(paths):
             rows += fake_report([path], codecs, params)
             progress(i + 1, len(paths))
         return rows
 
-    with_codecs(monkeypatch, runner)
+    with_codecs(monkeypatch)
+    monkeypatch.setattr(compression, "run_report", runner)
     app = MocaptermApp(archive, scan_on_start=False)
     async with app.run_test(size=(80, 24)) as pilot:
         await pilot.press("2", "l", "g")       # the whole library
         await settle(app, pilot, 0.3)
-        assert calls == [report_jobs(runner, len(app.screen.rows))["jobs"]]
-        assert calls[0] >= 1 and "results" in text_of(app.screen.query_one("#comp-state"))
-
-
-def test_report_jobs():
-    import os
-    cores = len(os.sched_getaffinity(0))
-    assert report_jobs(lambda paths, codecs, params, jobs=1: None, 100) == {"jobs": cores}
-    assert report_jobs(lambda paths, codecs, params, jobs=1: None, 1) == {"jobs": 1}
-    assert report_jobs(lambda paths, codecs, params, progress=None: None, 100) == {}
+        assert calls == [app.context] and app.context.runner.jobs is None    # one a core
+        assert "results" in text_of(app.screen.query_one("#comp-state"))
 
 
 @pytest.mark.asyncio
@@ -119,7 +108,7 @@ async def test_quitting_mid_report_cancels_it(archive, monkeypatch):
     import threading
     seen: list[threading.Event] = []
 
-    def runner(paths, codecs, params, progress=None, cancel=None, jobs=1):
+    def runner(paths, codecs, params, progress=None, cancel=None):
         seen.append(cancel)
         cancel.wait(10)
         return []

@@ -10,7 +10,7 @@ from mocapterm.tui.app import MocaptermApp
 from mocapterm.tui.screens.library import FILTER_DELAY, LibraryScreen
 from mocapterm.tui.widgets.clip_table import ClipTable
 from mocapterm.tui.widgets.skeleton_tree import SkeletonTree
-from .tui_helpers import SAMPLE_DATA, make_archive, settle, text_of, without_optional_plugins
+from .tui_helpers import SAMPLE_DATA, make_archive, settle, text_of
 
 pytestmark = pytest.mark.asyncio
 
@@ -74,17 +74,6 @@ async def test_select_shows_details_and_loads_the_skeleton(archive):
         await settle(app, pilot, 0.5)
         messages = text_of(app.screen.query_one("#detail-messages"))
         assert messages.startswith("error:")
-
-
-async def test_enter_opens_the_preview_tab(archive, monkeypatch):
-    without_optional_plugins(monkeypatch)
-    app = MocaptermApp(archive, scan_on_start=False)
-    async with app.run_test(size=(80, 24)) as pilot:
-        await pilot.press("down", "enter")
-        await settle(app, pilot, 0.3)
-        assert app.screen.query_one("#side-tabs").active == "tab-preview"
-        text = text_of(app.screen.query_one("#preview .needs-plugin"))
-        assert "needs the preview plugin" in text
 
 
 async def test_enter_plays_the_clip_in_the_preview(archive):

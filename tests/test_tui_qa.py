@@ -97,8 +97,8 @@ async def test_enter_in_the_parameters_runs_the_report(archive, monkeypatch):
 
 def with_transitions(monkeypatch):
     from mocapterm.tui.screens import transition
-    from .test_tui_screens import fake_find, fake_make
-    monkeypatch.setattr(transition, "transition_functions", lambda: (fake_find, fake_make))
+    from .test_tui_screens import with_fake_synthesis
+    with_fake_synthesis(monkeypatch)
 
 
 @pytest.mark.asyncio
@@ -232,10 +232,7 @@ async def test_esc_leaves_a_text_field_so_the_screen_keys_work_again(archive, mo
 
 @pytest.mark.asyncio
 async def test_help_and_quit_stay_in_the_footer_while_the_player_has_the_keys(archive):
-    from mocapterm.tui.integrations import Missing, motion_view_class
     from .test_tui_keys import footer_keys
-    if isinstance(motion_view_class(), Missing):
-        pytest.skip("the preview plugin is not installed")
     app = MocaptermApp(archive, scan_on_start=False)
     async with app.run_test(size=(80, 24)) as pilot:
         await pilot.press("end", "enter")                      # plays it: the player has the keys

@@ -21,7 +21,7 @@ from mocapterm.core.motion import Motion
 from mocapterm.tui.app import MocaptermApp
 from mocapterm.tui.screens import compression, transition
 from mocapterm.tui.screens.help import HelpScreen
-from .tui_helpers import fixed_plugins, make_archive, settle, text_of, without_optional_plugins
+from .tui_helpers import fixed_context, make_archive, settle, text_of
 
 pytestmark = pytest.mark.asyncio
 
@@ -45,6 +45,7 @@ class FakeRow:
 
     def __init__(self, **data):
         self.data = data
+        self.__dict__.update(data)
 
     def to_json(self):
         return dict(self.data)
@@ -57,7 +58,7 @@ def fake_report(paths, codecs, params, progress=None, cancel=None):
     for path in paths:
         motion = io.load(path)
         for codec in codecs:
-            scale = params[codec].get("scale", 1)
+            scale = float(params[codec].get("scale", 1))
             rows.append(FakeRow(path=path, codec=codec, ratio_acl=8.0, bits_per_joint_sample=4.0,
                                 max_error_cm=1.0 * scale, p99_error_cm=0.9 * scale, error=None,
                                 joints=motion.skeleton.n_joints))
@@ -67,7 +68,7 @@ def fake_report(paths, codecs, params, progress=None, cancel=None):
 
 
 def fake_roundtrip(motion, codec_name, params):
-    errors = np.linspace(0.1, 1.0, motion.skeleton.n_joints) * params.get("scale", 1)
+    errors = np.linspace(0.1, 1.0, motion.skeleton.n_joints) * float(params.get("scale", 1))
     return motion, errors
 
 
@@ -78,11 +79,14 @@ FAKE_WRITERS = {".md": lambda rows: "| clip | codec |\n" + "".join(
 
 
 def with_codecs(monkeypatch, runner=fake_report):
-    codec = lambda name: SimpleNamespace(name=name, parameters={"scale": None})  # noqa: E731
-    monkeypatch.setattr(compression, "codecs", lambda: [codec("thesis"), codec("vbr")])
-    monkeypatch.setattr(compression, "report_runner", lambda: runner)
+    """Two fake codecs that take ``scale``, a fake report runner (called with the app's
+    context), round trip and export writers."""
+    codec = lambda name: SimpleNamespace(name=name, parameters={"scale": None},  # noqa: E731
+                                         resolve=lambda params: params)
+    monkeypatch.setattr(compression, "installed_codecs", lambda ctx: [codec("thesis"), codec("vbr")])
+    monkeypatch.setattr(compression, "run_report", lambda ctx, *args, **kwargs: runner(*args, **kwargs))
     monkeypatch.setattr(compression, "roundtrip", fake_roundtrip)
-    monkeypatch.setattr(compression, "report_exporters", lambda: FAKE_WRITERS)
+    monkeypatch.setattr(compression, "EXPORTERS", FAKE_WRITERS)
 
 
 async def test_report_runs_and_exports(archive, monkeypatch):
@@ -116,7 +120,7 @@ async def test_report_runs_and_exports(archive, monkeypatch):
         screen.query_one("#write-mcz").value = True
         await pilot.press("g")
         await settle(app, pilot, 0.2)
-        assert [(w[0].name, w[2], w[3]) for w in written] == [("xia_angry_walk.thesis.mcz", "thesis", {"scale": 2})]
+        assert [(w[0].name, w[2], w[3]) for w in written] == [("xia_angry_walk.thesis.mcz", "thesis", {"scale": "2"})]
         assert "1 .mcz files written" in text_of(screen.query_one("#comp-state"))
         await answer(app, pilot, "e", "report.txt")                  # refused, shown
         await pilot.pause(0.1)
@@ -148,36 +152,31 @@ async def test_report_over_the_whole_library_can_be_cancelled(archive, monkeypat
         assert app.screen.rows == []
 
 
-async def test_compression_says_what_is_missing(archive, monkeypatch):
-    without_optional_plugins(monkeypatch)
-    app = MocaptermApp(archive, scan_on_start=False)
-    async with app.run_test(size=(80, 24)) as pilot:
-        await pilot.press("2", "g", "e")
-        await pilot.pause(0.1)
-        assert "needs the codecs plugin" in text_of(app.screen.query_one("#comp-state"))
-        assert app.is_running
-
-
 def fake_find(a, b, n, window_s):
     """Candidates from real pose distances (root-relative rotations), best first."""
     ra = a.rotations[:, 1:].reshape(a.n_frames, -1)
     rb = b.rotations[:, 1:].reshape(b.n_frames, -1)
     cost = np.abs(ra[:, None, :] - rb[None, :, :]).sum(-1)
     best = np.argsort(cost, axis=None)[:n]
-    return [{"frame_a": int(i), "frame_b": int(j), "cost": float(cost.flat[k])}
+    return [SimpleNamespace(frame_a=int(i), frame_b=int(j), window=None, cost=float(cost.flat[k]))
             for k, (i, j) in zip(best, zip(*np.unravel_index(best, cost.shape)))]
 
 
 def fake_make(a, b, candidate, method="crossfade"):
-    i, j = candidate["frame_a"], candidate["frame_b"]
+    i, j = candidate.frame_a, candidate.frame_b
     take = lambda m, s: Motion(m.skeleton, m.fps, m.rotations[s], m.translations[s], m.channels)  # noqa: E731
     joined = Motion(a.skeleton, a.fps, np.concatenate([take(a, slice(0, i + 1)).rotations, take(b, slice(j, None)).rotations]),
                     np.concatenate([a.translations[:i + 1], b.translations[j:]]), a.channels)
     return joined, SimpleNamespace(window=(i, i + 1), metrics={"seam_jerk_ratio": 1.25, "method": method})
 
 
+def with_fake_synthesis(monkeypatch):
+    monkeypatch.setattr(transition, "find_transitions", fake_find)
+    monkeypatch.setattr(transition, "make_transition", fake_make)
+
+
 async def test_transition_finds_previews_and_saves(archive, monkeypatch):
-    monkeypatch.setattr(transition, "transition_functions", lambda: (fake_find, fake_make))
+    with_fake_synthesis(monkeypatch)
     app = MocaptermApp(archive, scan_on_start=False)
     async with app.run_test(size=(120, 40)) as pilot:
         await pilot.press("3")
@@ -200,19 +199,8 @@ async def test_transition_finds_previews_and_saves(archive, monkeypatch):
         assert saved.n_frames == screen.result.n_frames
 
 
-async def test_transition_says_what_is_missing(archive, monkeypatch):
-    without_optional_plugins(monkeypatch)
-    app = MocaptermApp(archive, scan_on_start=False)
-    async with app.run_test(size=(80, 24)) as pilot:
-        await pilot.press("3", "g", "p", "e")
-        await pilot.pause(0.1)
-        assert "needs the synthesis plugin" in text_of(app.screen.query_one("#trans-state"))
-        assert app.is_running
-
-
-async def test_plugins_screen_lists_plugins_and_failures(archive, monkeypatch):
-    fixed_plugins(monkeypatch, extra=("mocapterm.no_such_plugin",))
-    app = MocaptermApp(archive, scan_on_start=False)
+async def test_plugins_screen_lists_plugins_and_failures(archive):
+    app = MocaptermApp(archive, scan_on_start=False, context=fixed_context(("mocapterm.no_such_plugin",)))
     async with app.run_test(size=(120, 40)) as pilot:
         await pilot.press("4")
         await pilot.pause(0.1)
@@ -251,8 +239,6 @@ async def test_command_palette_reaches_the_screens(archive):
 
 async def test_report_with_the_installed_codecs(archive):
     """The real codecs plugin: thesis on a sample clip, exports by its writers, an .mcz."""
-    from mocapterm.tui.integrations import Missing, codecs
-    assert not isinstance(codecs(), Missing), "the codecs plugin is part of this project"
     app = MocaptermApp(archive, scan_on_start=False)
     async with app.run_test(size=(120, 40)) as pilot:
         await pilot.press("end", "space", "c")
@@ -283,15 +269,13 @@ async def test_report_with_the_installed_codecs(archive):
         screen.query_one("#params").value = "no_such=1"
         await pilot.press("g")
         await pilot.pause(0.1)
-        assert "no chosen codec has a parameter no_such" in text_of(screen.query_one("#comp-state"))
+        assert "no codec of thesis takes no_such" in text_of(screen.query_one("#comp-state"))
 
 
 async def test_transition_with_the_installed_synthesis(archive):
     """The real synthesis plugin: candidates between the two samples (one CMU skeleton),
     the seam played from just before the transition, the result saved and read back."""
     from mocapterm.render.widget import MotionView
-    from mocapterm.tui.integrations import Missing
-    assert not isinstance(transition.transition_functions(), Missing)
     app = MocaptermApp(archive, scan_on_start=False)
     async with app.run_test(size=(120, 40)) as pilot:
         await pilot.press("3")

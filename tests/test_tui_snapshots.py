@@ -1,7 +1,7 @@
 """Snapshots of every screen at 80x24 and 120x40 (fixed data, fixed mtimes, no clocks).
 
-The optional plugins are pinned to "not installed" and the plugin list to the built-ins of
-this project so the pictures do not change as other plugins are installed. Update with
+The plugin list is pinned to the built-ins of this project (an application context of
+their own) so the pictures do not change as other plugins are installed. Update with
 ``pytest tests/test_tui_snapshots.py --snapshot-update`` and look at the SVGs.
 """
 
@@ -10,7 +10,7 @@ from __future__ import annotations
 import pytest
 
 from mocapterm.tui.app import MocaptermApp
-from .tui_helpers import fixed_plugins, make_archive, without_optional_plugins
+from .tui_helpers import fixed_context, make_archive
 
 SIZES = [(80, 24), (120, 40)]
 SCREENS = {
@@ -24,10 +24,8 @@ SCREENS = {
 
 
 @pytest.fixture
-def app(tmp_path, monkeypatch):
-    without_optional_plugins(monkeypatch)
-    fixed_plugins(monkeypatch)
-    return MocaptermApp(make_archive(tmp_path), scan_on_start=False)
+def app(tmp_path):
+    return MocaptermApp(make_archive(tmp_path), scan_on_start=False, context=fixed_context())
 
 
 @pytest.mark.parametrize("size", SIZES, ids=lambda s: f"{s[0]}x{s[1]}")

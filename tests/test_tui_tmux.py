@@ -69,8 +69,8 @@ def pane(tmp_path):
 
 
 def test_mocapterm_sample_data_in_a_terminal(pane):
+    from mocapterm.codecs import codec_names
     from mocapterm.library.scanner import walk
-    from mocapterm.tui.integrations import Missing, codecs
     n = len(walk(SAMPLE_DATA))
     pane.wait_for(f"{n} clips", line=True)
     screen = pane.wait_for("xia_angry_walk")
@@ -89,14 +89,12 @@ def test_mocapterm_sample_data_in_a_terminal(pane):
     pane.wait_for(f"2 of {n} clips · 2 marked", line=True)
     pane.keys("c")                                              # compress them
     pane.wait_for("2 clips chosen · g runs the report", line=True)
-    if isinstance(codecs(), Missing):
-        assert "needs the codecs plugin" in pane.wait_for("needs the codecs")
-    else:
-        pane.keys("g")                                          # the first codec, both clips
-        screen = pane.wait_for("2 results · e exports", timeout=120, line=True)
-        rows = [line.split("▕", 1)[-1] for line in screen.splitlines() if ".bvh" in line]
-        assert len(rows) == 2 and all(codecs()[0].name in line for line in rows)
-        ratios = [float(line.split(codecs()[0].name)[1].split()[0]) for line in rows]
-        assert all(r > 1 for r in ratios)                       # compressed, read off the pane
+    first = codec_names()[0]
+    pane.keys("g")                                              # the first codec, both clips
+    screen = pane.wait_for("2 results · e exports", timeout=120, line=True)
+    rows = [line.split("▕", 1)[-1] for line in screen.splitlines() if ".bvh" in line]
+    assert len(rows) == 2 and all(first in line for line in rows)
+    ratios = [float(line.split(first)[1].split()[0]) for line in rows]
+    assert all(r > 1 for r in ratios)                           # compressed, read off the pane
     pane.keys("1", "q")
     time.sleep(0.5)

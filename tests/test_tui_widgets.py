@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mocapterm.tui.screens.compression import error_colors, params_by_codec, parse_params
+from mocapterm.codecs.params import parse_params, split_items
+from mocapterm.tui.screens.compression import error_colors
 from mocapterm.tui.widgets.clip_table import COLUMNS, fit, layout
 from mocapterm.tui.widgets.error_chart import bar, chart_text
 from mocapterm.errors import UsageError
@@ -46,16 +47,20 @@ def test_fit_truncates_with_an_ellipsis():
 
 
 def test_codec_parameters_go_to_the_codecs_that_declare_them():
+    """The TUI's field and the CLI's --param share one grammar (mocapterm.codecs.params)."""
     class Codec:
         def __init__(self, name, params):
             self.name, self.parameters = name, params
-    chosen = [Codec("vbr", {"max_error": 0, "chunk_frames": 0}), Codec("thesis", {"chunk_keys": 0})]
-    got = params_by_codec(parse_params("max_error=0.02, chunk_keys=128"), chosen)
-    assert got == {"vbr": {"max_error": 0.02}, "thesis": {"chunk_keys": 128}}
-    with pytest.raises(UsageError, match="no chosen codec has a parameter bits"):
-        params_by_codec(parse_params("bits=3"), chosen)
-    with pytest.raises(UsageError, match="expected name=value"):
-        parse_params("max_error")
+    chosen = {c.name: c for c in [Codec("vbr", {"max_error": 0, "chunk_frames": 0}),
+                                  Codec("thesis", {"chunk_keys": 0, "chunk_frames": 0})]}
+    parse = lambda text: parse_params(split_items(text), list(chosen), lookup=chosen.__getitem__)  # noqa: E731
+    assert parse("max_error=0.02, chunk_keys=128") == {"vbr": {"max_error": "0.02"},
+                                                       "thesis": {"chunk_keys": "128"}}
+    assert parse("vbr.chunk_frames=32") == {"vbr": {"chunk_frames": "32"}, "thesis": {}}
+    with pytest.raises(UsageError, match="no codec of vbr, thesis takes bits"):
+        parse("bits=3")
+    with pytest.raises(UsageError, match="expects key=value"):
+        parse("max_error")
 
 
 def test_error_colours_run_green_to_red():

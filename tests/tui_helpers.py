@@ -28,27 +28,12 @@ def make_archive(parent: Path, name: str = "sample_data") -> Path:
     return root
 
 
-def fixed_plugins(monkeypatch, extra: tuple[str, ...] = ()):
-    """The plugin set the Plugins screen shows, independent of what else is installed."""
-    from mocapterm.plugins import manager, registry
-    plugins = manager.Plugins(builtins=("mocapterm.formats.bvh", "mocapterm.library.commands",
-                                        "mocapterm.tui.commands") + extra, entry_points=False)
-    monkeypatch.setattr(manager, "_PLUGINS", plugins)
-    monkeypatch.setattr(registry, "_CACHE", {})     # undone with the rest: later tests see all plugins
-    return plugins
-
-
-def without_optional_plugins(monkeypatch):
-    """Screens in their "needs the X plugin" state, whatever is installed."""
-    from mocapterm.tui import integrations
-    from mocapterm.tui.screens import compression, transition
-    from mocapterm.tui.widgets import preview_pane
-    missing = lambda feature, plugin: (lambda: integrations.Missing(feature, plugin, "not installed"))  # noqa: E731
-    monkeypatch.setattr(preview_pane, "motion_view_class", missing("The preview", "preview"))
-    monkeypatch.setattr(integrations, "motion_view_class", missing("The preview", "preview"))
-    monkeypatch.setattr(compression, "codecs", missing("Compression", "codecs"))
-    monkeypatch.setattr(compression, "report_runner", missing("Compression", "codecs"))
-    monkeypatch.setattr(transition, "transition_functions", missing("Transitions", "synthesis"))
+def fixed_context(extra: tuple[str, ...] = ()):
+    """An application context with this project's built-in plugins only (plus ``extra``
+    module names), independent of what else is installed: pass it to MocaptermApp."""
+    from mocapterm.plugins.manager import BUILTIN_PLUGINS
+    from mocapterm.services import AppContext
+    return AppContext(builtins=BUILTIN_PLUGINS + tuple(extra), entry_points=False)
 
 
 def text_of(widget) -> str:

@@ -16,6 +16,7 @@ from ..cli_batch import batch_options, show_batch
 from ..cli_read_options import read_option_flags
 from ..errors import UsageError
 from ..plugins import hookimpl
+from .params import parse_params
 
 _LENGTH = re.compile(r"^\s*([0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\s*(cm|mm|m|in)?\s*$")
 
@@ -27,33 +28,6 @@ def parse_length_cm(text: str) -> float:
     if not m:
         raise UsageError(f"expected a length such as 0.01cm or 0.1mm, got {text!r}")
     return float(m.group(1)) * units.scale(m.group(2) or "cm", "cm")
-
-
-def parse_params(items, codec_names, max_error: str | None) -> dict:
-    """``--param [codec.]key=value`` options (and --max-error) as {codec: {key: value}}."""
-    from . import get_codec
-    out = {c: {} for c in codec_names}
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep:
-            raise UsageError(f"--param expects key=value, got {item!r}")
-        codec, dot, name = key.rpartition(".")
-        targets = [codec] if dot else codec_names
-        if not dot and not any(name in get_codec(c).parameters for c in targets):
-            raise UsageError(f"--param {item}: no codec of {', '.join(targets)} takes {name}")
-        for c in targets:
-            if c not in out:
-                raise UsageError(f"--param {item}: codec {c!r} is not one of {', '.join(codec_names)}")
-            if name in get_codec(c).parameters or dot:
-                out[c][name] = value
-    if max_error is not None:
-        cm = parse_length_cm(max_error)
-        takers = [c for c in codec_names if "max_error" in get_codec(c).parameters]
-        if not takers:
-            raise UsageError(f"--max-error: none of {', '.join(codec_names)} takes an error bound")
-        for c in takers:
-            out[c]["max_error"] = cm
-    return out
 
 
 @click.command()

@@ -8,7 +8,7 @@ API (the TUI calls it from a worker thread)::
     rows += total_rows(rows)
 
 ``run_report`` walks directories (the files a format plugin claims, .mcz excluded), runs
-one (file, codec) task a time in this process (``jobs=1``) or in ``jobs`` worker processes,
+one (file, codec) task a time on the job runner (``mocapterm.services``) in ``jobs`` workers,
 calls ``progress(done, total, row)`` after each task, and stops early when ``cancel`` is
 set (rows done so far are returned). A file that cannot be read or encoded gives a row
 with ``error`` set; it never stops the run. ``ReportRow.to_json()`` is the JSON object of a
@@ -30,7 +30,6 @@ import io as _io
 import json
 import os
 import time
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -149,45 +148,13 @@ def report_files(paths) -> list[Path]:
 
 def run_report(paths, codecs, params: dict | None = None, *, progress=None, cancel=None,
                jobs: int = 1, read_options: dict | None = None) -> list[ReportRow]:
-    """Rows for every (file, codec), in file then codec order; ``params`` maps codec name to
-    its parameters, ``read_options`` go to every file's reader."""
-    params, read_options = params or {}, read_options or {}
-    tasks = [(str(f), c, params.get(c, {}), read_options) for f in report_files(paths) for c in codecs]
-    rows: list[ReportRow | None] = [None] * len(tasks)
-    done = 0
-
-    def finished(i, row):
-        nonlocal done
-        rows[i] = row
-        done += 1
-        if progress:
-            progress(done, len(tasks), row)
-
-    if jobs <= 1 or len(tasks) <= 1:
-        for i, task in enumerate(tasks):
-            if cancel is not None and cancel.is_set():
-                break
-            finished(i, measure(*task))
-    else:
-        pool, pending = ProcessPoolExecutor(max_workers=jobs), {}
-        try:
-            pending = {pool.submit(measure, *t): i for i, t in enumerate(tasks)}
-            while pending:
-                ready, _ = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
-                for fut in ready:
-                    finished(pending.pop(fut), fut.result())
-                if cancel is not None and cancel.is_set():
-                    break
-        except BaseException:   # Ctrl-C or an error: drop the queue, stop the workers (exit waits for them)
-            workers = list((pool._processes or {}).values())
-            pool.shutdown(wait=False, cancel_futures=True)
-            for process in workers:
-                process.terminate()
-            raise
-        for fut in pending:   # cancelled: the queued files are dropped, not run
-            fut.cancel()
-        pool.shutdown(wait=not pending)
-    return [r for r in rows if r is not None]
+    """Rows for every (file, codec), in file then codec order, on ``jobs`` local worker
+    processes (one runs in this process); the service behind it is
+    ``mocapterm.services.compression.report``, which takes an application context."""
+    from ..services.compression import report
+    from ..services.context import active
+    return report(active().with_runner(jobs=max(1, jobs)), paths, codecs, params,
+                  read_options=read_options, progress=progress, cancel=cancel)
 
 
 def total_rows(rows: list[ReportRow]) -> list[ReportRow]:
@@ -231,6 +198,17 @@ def _cell(v) -> str:
     return "" if v is None else str(v).replace("|", "\\|")
 
 
+def roundtrip(motion, codec_name: str, params: dict):
+    """Encode and decode ``motion`` with a codec: (decoded Motion, per-joint max error [J] cm)."""
+    from . import get_codec
+    from .base import ClipHeader
+    from .metrics import per_joint_error
+    codec = get_codec(codec_name)
+    p = codec.resolve(params)
+    decoded = codec.decode(ClipHeader.of(motion), p, codec.encode(motion, p))
+    return decoded, per_joint_error(motion, decoded)
+
+
 def to_markdown(rows: list[ReportRow]) -> str:
     head = "| " + " | ".join(FIELDS_SHOWN) + " |"
     rule = "|" + "|".join("---" for _ in FIELDS_SHOWN) + "|"
@@ -238,5 +216,7 @@ def to_markdown(rows: list[ReportRow]) -> str:
     return "\n".join([head, rule] + body) + "\n"
 
 
-__all__ = ["ReportRow", "measure", "report_files", "run_report", "to_csv", "to_json",
-           "to_markdown", "total_rows"]
+EXPORTERS = {".md": to_markdown, ".markdown": to_markdown, ".csv": to_csv, ".json": to_json}
+
+__all__ = ["EXPORTERS", "ReportRow", "measure", "report_files", "roundtrip", "run_report", "to_csv",
+           "to_json", "to_markdown", "total_rows"]

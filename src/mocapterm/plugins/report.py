@@ -7,14 +7,17 @@ from . import registry as _registry
 from .manager import get_plugins
 
 
-def plugin_report() -> dict:
-    """JSON-ready: {"plugins": [...], "failures": [...], "clashes": {kind: {name: [...]}}}.
+def plugin_report(ctx=None) -> dict:
+    """JSON-ready: {"plugins": [...], "failures": [...], "clashes": {kind: {name: [...]}}},
+    of ``ctx``'s plugins (default: the active application context).
 
     ``clashes`` lists qualified names, the winner first; formats' file extensions that
     several formats claim appear under the pseudo-kind "extensions".
     """
-    plugins = get_plugins()
-    regs = {kind: _registry.get(kind) for kind in _registry.KINDS}   # builds them: may add failures
+    from ..services.context import active
+    ctx = ctx or active()
+    plugins = ctx.plugins
+    regs = {kind: ctx.registry(kind) for kind in _registry.KINDS}   # builds them: may add failures
     out = []
     for name, info in sorted(plugins.infos.items(), key=lambda kv: plugins.rank(kv[0])):
         registers = {kind: sorted(e.name for e in reg.entries if e.plugin == name)

@@ -9,6 +9,7 @@ from textual.app import App, SystemCommand
 from textual.binding import Binding
 from textual.worker import Worker, WorkerState
 
+from ..services.context import AppContext, active
 from .screens.help import HelpScreen
 from .screens.library import LibraryScreen
 from .session import ArchiveSession
@@ -20,9 +21,8 @@ MODE_TITLES = {"library": "Library", "compression": "Compression", "transition":
 class MocaptermApp(App):
     CSS_PATH = "app.tcss"
     TITLE = "mocapterm"
-    MODES = {"library": LibraryScreen, "compression": lambda: _screen("compression", "CompressionScreen"),
-             "transition": lambda: _screen("transition", "TransitionScreen"),
-             "plugins": lambda: _screen("plugins", "PluginsScreen")}
+    MODES = {"library": LibraryScreen, "compression": lambda: _compression_screen(),
+             "transition": lambda: _transition_screen(), "plugins": lambda: _plugins_screen()}
     DEFAULT_MODE = "library"
     # The footer keeps to what fits 80 columns beside a screen's own keys; the rest are in
     # the help screen (tooltip: the longer text) and the command palette.
@@ -36,20 +36,20 @@ class MocaptermApp(App):
         Binding("ctrl+p", "command_palette", "Palette", show=False),
     ]
 
-    def __init__(self, archive, catalog=None, *, scan_on_start: bool = True):
+    def __init__(self, archive, catalog=None, *, scan_on_start: bool = True,
+                 context: AppContext | None = None):
         super().__init__()
-        self.session = ArchiveSession(archive, catalog)
+        self.context = context or active()      # plugins, registries, the job runner
+        self.session = ArchiveSession(archive, catalog, self.context)
         self.scan_on_start = scan_on_start
         self.selection: list = []      # clips the library passes to the other screens
-        # Long work that takes a cancel event (reports), set on exit: a report's process pool
-        # would otherwise hold the exit until the clips in its hands are measured.
+        # Long work that takes a cancel event (reports, scans), set on exit: the job runner
+        # then stops its workers instead of finishing the files in their hands.
         self.cancel_on_exit: set[threading.Event] = set()
 
     def exit(self, *args, **kwargs) -> None:
-        if self.cancel_on_exit:
-            for event in list(self.cancel_on_exit):
-                event.set()
-            _stop_report_processes()
+        for event in list(self.cancel_on_exit):
+            event.set()
         super().exit(*args, **kwargs)
 
     def action_help(self) -> None:
@@ -77,14 +77,6 @@ class MocaptermApp(App):
                         timeout=10)
 
 
-def _stop_report_processes() -> None:
-    """The report pool's processes (the TUI's only multiprocessing children; scans use plain
-    subprocesses), stopped at exit: they only measure, so nothing is left half-written."""
-    import multiprocessing
-    for child in multiprocessing.active_children():
-        child.terminate()
-
-
 def _binding_nodes(screen) -> list:
     """The screen and the focused widget with its ancestors below the screen: whose keys
     work now (the footer hides some of them; the palette offers them all)."""
@@ -95,7 +87,18 @@ def _binding_nodes(screen) -> list:
     return nodes
 
 
-def _screen(module: str, name: str):
-    """Screens other than the library are imported when first shown (a faster start)."""
-    import importlib
-    return getattr(importlib.import_module(f"{__package__}.screens.{module}"), name)()
+# Screens other than the library are imported when first shown (a faster start).
+
+def _compression_screen():
+    from .screens.compression import CompressionScreen
+    return CompressionScreen()
+
+
+def _transition_screen():
+    from .screens.transition import TransitionScreen
+    return TransitionScreen()
+
+
+def _plugins_screen():
+    from .screens.plugins import PluginsScreen
+    return PluginsScreen()

@@ -13,7 +13,7 @@ def _keys(binding) -> str:
 def key_map() -> list[tuple[str, list[tuple[str, str]]]]:
     """[(where, [(keys, what)])] for the app, each screen and the widgets with keys."""
     from .app import MocaptermApp
-    from .integrations import Missing, motion_view_class
+    from ..render.widget import MotionView
     from .screens.compression import CompressionScreen
     from .screens.library import LibraryScreen
     from .screens.plugins import PluginsScreen
@@ -21,10 +21,7 @@ def key_map() -> list[tuple[str, list[tuple[str, str]]]]:
     from .widgets.clip_table import ClipTable
     groups = [("Everywhere", MocaptermApp), ("Library", LibraryScreen), ("Clip table", ClipTable),
               ("Compression", CompressionScreen), ("Transition", TransitionScreen),
-              ("Plugins", PluginsScreen)]
-    view = motion_view_class()
-    if not isinstance(view, Missing):
-        groups.append(("Preview (when focused)", view))
+              ("Plugins", PluginsScreen), ("Preview (when focused)", MotionView)]
     out = []
     for where, cls in groups:
         rows = []

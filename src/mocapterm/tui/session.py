@@ -13,8 +13,9 @@ LOADED_CLIPS = 6     # motions kept in memory (previews, reports, transitions)
 
 
 class ArchiveSession:
-    def __init__(self, root: str | Path, catalog: str | Path | None = None):
+    def __init__(self, root: str | Path, catalog: str | Path | None = None, context=None):
         self.root = Path(root).resolve()
+        self.context = context          # the app's AppContext: scans run on its job runner
         self.catalog_path = Path(catalog) if catalog else default_catalog_path(self.root)
         self.catalog = Catalog(self.catalog_path, self.root, create=True)
         self._loaded: OrderedDict[int, object] = OrderedDict()
@@ -67,7 +68,7 @@ class ArchiveSession:
             self.catalog.set_ratio(clip_path, ratio, codec)
 
     def rescan(self, progress=None, cancel=None) -> ScanReport:
-        report = scan(self.root, self.catalog_path, progress=progress, cancel=cancel)
+        report = scan(self.root, self.catalog_path, ctx=self.context, progress=progress, cancel=cancel)
         with self._lock:
             self._loaded.clear()
         return report

@@ -16,10 +16,11 @@ from textual.screen import Screen
 from textual.widgets import (Checkbox, DataTable, Footer, Input, Label, ProgressBar, RadioButton,
                              RadioSet, SelectionList, Static)
 
-from ...errors import MocaptermError, UsageError
+from ...codecs.params import parse_params, split_items
+from ...codecs.report import EXPORTERS, ReportRow, roundtrip
+from ...errors import MocaptermError
+from ...services.compression import compress_task, report as run_report
 from ..export import cannot_write, export_report
-from ..integrations import (Missing, codecs, field, report_exporters, report_jobs, report_runner,
-                            roundtrip, write_container)
 from ..widgets.error_chart import ErrorChart
 from ..widgets.preview_pane import PreviewPane
 from .dialogs import PromptDialog
@@ -29,57 +30,25 @@ HEADINGS = {"clip": "clip", "codec": "codec", "ratio": "ratio", "bits": "bits/jo
             "max_error": "max cm", "p99_error": "p99 cm"}
 
 
-def parse_params(text: str) -> dict:
-    """'max_error=0.5 bits=12 mode=x' -> {'max_error': 0.5, 'bits': 12, 'mode': 'x'}."""
-    out = {}
-    for item in text.replace(",", " ").split():
-        key, sep, value = item.partition("=")
-        if not sep or not key:
-            raise UsageError(f"parameter {item!r}: expected name=value")
-        for kind in (int, float):
-            try:
-                out[key] = kind(value)
-                break
-            except ValueError:
-                continue
-        else:
-            out[key] = value
-    return out
+def installed_codecs(ctx) -> list:
+    """The codecs the context's plugins registered (one a name)."""
+    return list(ctx.registry("codecs"))
 
 
-def params_by_codec(params: dict, chosen: list) -> dict:
-    """Give each codec the parameters it declares; a name no chosen codec has is an error."""
-    out, used = {}, set()
-    for codec in chosen:
-        declared = getattr(codec, "parameters", None)
-        mine = {k: v for k, v in params.items() if declared is None or k in declared}
-        out[codec.name] = mine
-        used |= set(mine)
-    unknown = sorted(set(params) - used)
-    if unknown:
-        raise UsageError(f"no chosen codec has a parameter {', '.join(unknown)}")
-    return out
+def write_container(target: Path, source: Path, codec: str, params: dict) -> None:
+    """``source`` compressed by ``codec`` into the .mcz file ``target`` (atomically)."""
+    compress_task(str(source), str(target), codec, params, {})
 
 
-def normalize_row(row) -> dict:
-    """A report row (a ReportRow of the codecs plugin), in the keys this screen shows."""
-    data = row.to_json() if hasattr(row, "to_json") else row
-    return {
-        "clip": str(field(data, "path", default="")),
-        "codec": str(field(data, "codec", default="")),
-        "ratio": _float(field(data, "ratio_acl", "ratio")),
-        "bits": _float(field(data, "bits_per_joint_sample")),
-        "max_error": _float(field(data, "max_error_cm")),
-        "p99_error": _float(field(data, "p99_error_cm")),
-        "error": field(data, "error"),
-    }
-
-
-def _float(value):
-    try:
-        return None if value is None else float(value)
-    except (TypeError, ValueError):
-        return None
+def normalize_row(row: ReportRow) -> dict:
+    """A report row in the keys this screen shows (figures of a failed row are None)."""
+    ok = row.error is None
+    return {"clip": row.path, "codec": row.codec,
+            "ratio": row.ratio_acl if ok else None,
+            "bits": row.bits_per_joint_sample if ok else None,
+            "max_error": row.max_error_cm if ok else None,
+            "p99_error": row.p99_error_cm if ok else None,
+            "error": row.error}
 
 
 def error_colors(errors) -> np.ndarray:
@@ -106,8 +75,7 @@ class CompressionScreen(Screen):
         self.params: dict = {}
         self.cancel_event: threading.Event | None = None
         self.outcome = ""                   # the last report's summary, kept across visits
-        self.available = codecs()
-        self.runner = report_runner()
+        self.codecs: dict = {}              # name -> codec, filled in compose
 
     @property
     def session(self):
@@ -118,10 +86,11 @@ class CompressionScreen(Screen):
         with Horizontal(id="comp"):
             with Vertical(id="comp-controls"):
                 yield Label("Codecs")
-                names = [] if isinstance(self.available, Missing) else [c.name for c in self.available]
+                self.codecs = {c.name: c for c in installed_codecs(self.app.context)}
+                names = sorted(self.codecs)
                 yield SelectionList[str](*[(n, n, i == 0) for i, n in enumerate(names)], id="codecs")
                 yield Label("Parameters (name=value)")
-                yield Input(placeholder="e.g. max_error=0.01", id="params")
+                yield Input(placeholder="e.g. max_error=0.01 vbr.chunk_frames=32", id="params")
                 yield Label("Clips")
                 with RadioSet(id="scope"):
                     yield RadioButton("chosen in the library", value=True, id="scope-chosen")
@@ -148,20 +117,8 @@ class CompressionScreen(Screen):
         if self.cancel_event is None:       # a running report keeps its line
             self._describe(self.outcome and f"{self.outcome} · {self._chosen()}")
 
-    def _missing(self) -> Missing | None:
-        for thing in (self.available, self.runner):
-            if isinstance(thing, Missing):
-                return thing
-        return None
-
     def _describe(self, message: str = "") -> None:
-        state = self.query_one("#comp-state", Static)
-        missing = self._missing()
-        state.set_class(bool(missing), "needs-plugin")
-        if missing:
-            state.update(f"{missing}. Install it, then reopen mocapterm.")
-            return
-        state.update(message or f"{self._chosen()} · g runs the report")
+        self.query_one("#comp-state", Static).update(message or f"{self._chosen()} · g runs the report")
 
     def _chosen(self) -> str:
         chosen = len(self.app.selection)
@@ -182,29 +139,27 @@ class CompressionScreen(Screen):
     # --- running -------------------------------------------------------------------------
 
     def action_run(self) -> None:
-        missing = self._missing()
-        if missing:
-            self.notify(str(missing), severity="warning")
-            return
         if self.cancel_event is not None:
             self.notify("a report is running: esc cancels it", severity="warning")
             return
         names = list(self.query_one("#codecs", SelectionList).selected)
-        chosen = [c for c in self.available if c.name in names]
         clips = self._clips()
         try:
-            params = params_by_codec(parse_params(self.query_one("#params", Input).value), chosen)
-        except UsageError as exc:
+            params = parse_params(split_items(self.query_one("#params", Input).value), names,
+                                  where="parameter", lookup=self.codecs.__getitem__)
+            for name in names:
+                self.codecs[name].resolve(params[name])     # bad values said before any work
+        except MocaptermError as exc:
             self._describe(str(exc))
             return
-        if not chosen or not clips:
+        if not names or not clips:
             self._describe("choose at least one codec and one readable skeleton clip")
             return
         self.rows, self.report_rows, self.params = [], [], params
         self.query_one("#results", DataTable).clear()
         bar = self.query_one("#comp-progress", ProgressBar)
         bar.display = True
-        bar.update(total=len(clips) * len(chosen), progress=0)
+        bar.update(total=len(clips) * len(names), progress=0)
         self.cancel_event = threading.Event()
         self.app.cancel_on_exit.add(self.cancel_event)    # quitting mid-report stops it
         self._describe(f"running {', '.join(names)} over {len(clips)} clips… esc cancels")
@@ -217,10 +172,9 @@ class CompressionScreen(Screen):
         def progress(done, total, row=None):
             self.app.call_from_thread(self.query_one("#comp-progress", ProgressBar).update,
                                       progress=done, total=total)
-        jobs = report_jobs(self.runner, len(paths) * len(names))     # the cores, as processes
         try:
-            rows = list(self.runner(paths, names, params, progress=progress, cancel=self.cancel_event,
-                                    **jobs))
+            rows = run_report(self.app.context, paths, names, params, progress=progress,
+                              cancel=self.cancel_event)
         except MocaptermError as exc:
             self.app.call_from_thread(self._finished, None, str(exc))
             return
@@ -230,16 +184,14 @@ class CompressionScreen(Screen):
     def _write_containers(self, rows, params) -> str:
         """An .mcz beside each clip a codec compressed: NAME.CODEC.mcz; says how it went (the
         results stand even where the archive cannot be written)."""
-        from ... import io
         written = 0
         for row in rows:
-            data = normalize_row(row)
-            if data["error"] or not data["clip"]:
+            if row.error or not row.path:
                 continue
-            source = Path(data["clip"])
-            target = source.with_name(f"{source.stem}.{data['codec']}.mcz")
+            source = Path(row.path)
+            target = source.with_name(f"{source.stem}.{row.codec}.mcz")
             try:
-                write_container(target, io.load(source), data["codec"], params.get(data["codec"], {}))
+                write_container(target, source, row.codec, params.get(row.codec, {}))
             except MocaptermError as exc:
                 return f"{written} .mcz files written, then {exc}"
             except OSError as exc:
@@ -318,11 +270,8 @@ class CompressionScreen(Screen):
             if not name:
                 return
             target = self.session.root / name if not name.startswith(("/", "~")) else name
-            writers = report_exporters()
             try:
-                if isinstance(writers, Missing):
-                    raise UsageError(str(writers))
-                path = export_report(self.report_rows, target, writers)
+                path = export_report(self.report_rows, target, EXPORTERS)
             except MocaptermError as exc:
                 self.notify(str(exc), severity="error")
                 return

@@ -52,6 +52,6 @@ class PluginsScreen(Screen):
 
     def action_refresh(self) -> None:
         from ...plugins.report import plugin_report
-        report = plugin_report()
+        report = plugin_report(self.app.context)
         self.query_one("#plugins-table", Static).update(plugins_table(report))
         self.query_one("#plugins-problems", Static).update(problems_text(report))

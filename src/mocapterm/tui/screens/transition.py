@@ -10,8 +10,8 @@ from textual.screen import Screen
 from textual.widgets import DataTable, Footer, Input, Label, Select, Static
 
 from ...errors import MocaptermError, UsageError
+from ...synthesis import find_transitions, make_transition, synthesizer_names
 from ..export import cannot_write
-from ..integrations import Missing, field, synthesizer_names, transition_functions
 from ..widgets.preview_pane import PreviewPane
 from .dialogs import PromptDialog
 
@@ -30,8 +30,7 @@ def seam_summary(metrics: dict, count: int = 3) -> str:
 
 
 def candidate_row(c) -> dict:
-    return {"frame_a": field(c, "frame_a"), "frame_b": field(c, "frame_b"),
-            "window": field(c, "window"), "cost": field(c, "cost")}
+    return {"frame_a": c.frame_a, "frame_b": c.frame_b, "window": c.window, "cost": c.cost}
 
 
 class TransitionScreen(Screen):
@@ -46,7 +45,6 @@ class TransitionScreen(Screen):
 
     def __init__(self):
         super().__init__()
-        self.functions = transition_functions()
         self.candidates: list = []
         self.result = None
         self._clips: dict[int, object] = {}
@@ -66,10 +64,8 @@ class TransitionScreen(Screen):
                 yield Select([], id="clip-b", prompt="choose clip B")
                 yield Label("Method")
                 methods = synthesizer_names()
-                if methods:
-                    yield Select([(m, m) for m in methods], id="method", allow_blank=False, value=methods[0])
-                else:
-                    yield Select([], id="method", prompt="(the synthesis plugin's)")
+                yield Select([(m, m) for m in methods], id="method", allow_blank=False,
+                             value="crossfade" if "crossfade" in methods else methods[0])
                 yield Label("Candidates · window (s)")
                 with Horizontal(id="trans-numbers"):
                     yield Input("5", id="count", type="integer")
@@ -98,11 +94,8 @@ class TransitionScreen(Screen):
         self.action_find()          # g types into the field: enter finds from there
 
     def _state(self, text: str = "") -> None:
-        state = self.query_one("#trans-state", Static)
-        missing = self.functions if isinstance(self.functions, Missing) else None
-        state.set_class(bool(missing), "needs-plugin")
-        state.update(f"{missing}. Install it, then reopen mocapterm." if missing else
-                     text or "choose A and B, then g finds the best transitions")
+        self.query_one("#trans-state", Static).update(
+            text or "choose A and B, then g finds the best transitions")
 
     def _fill_a(self) -> None:
         self._filled_for = self._selection_ids()
@@ -135,9 +128,6 @@ class TransitionScreen(Screen):
         return a, b
 
     def action_find(self) -> None:
-        if isinstance(self.functions, Missing):
-            self.notify(str(self.functions), severity="warning")
-            return
         a, b = self._pair()
         if a is None or b is None:
             self._state("choose clip A and clip B first")
@@ -153,10 +143,9 @@ class TransitionScreen(Screen):
 
     @work(thread=True, exclusive=True, group="transition", exit_on_error=False)
     def _find(self, a, b, count, window) -> None:
-        find, _ = self.functions
         try:
             motion_a, motion_b = self.session.load(a), self.session.load(b)
-            found = list(find(motion_a, motion_b, count, window))
+            found = list(find_transitions(motion_a, motion_b, count, window))
         except MocaptermError as exc:
             self.app.call_from_thread(self._state, f"no transition: {exc}")
             return
@@ -187,23 +176,21 @@ class TransitionScreen(Screen):
 
     @work(thread=True, exclusive=True, group="transition", exit_on_error=False)
     def _make(self, a, b, candidate, options) -> None:
-        _, make = self.functions
         try:
-            made = make(self.session.load(a), self.session.load(b), candidate, **options)
+            motion, report = make_transition(self.session.load(a), self.session.load(b),
+                                             candidate, **options)
         except MocaptermError as exc:
             self.app.call_from_thread(self._state, f"cannot make the transition: {exc}")
             return
-        motion, report = made if isinstance(made, tuple) else (made, {})
         self.app.call_from_thread(self._made, motion, report)
 
     def _made(self, motion, report) -> None:
         self.result = motion
         pane = self.query_one("#seam", PreviewPane)
         pane.show(motion)
-        window = field(report, "window")
-        if pane.view is not None and window:
-            pane.view.action_seek(max(0, int(window[0]) - int(motion.fps * SEAM_LEAD_S)))
-        shown = seam_summary(field(report, "metrics", default=None) or {})
+        if pane.view is not None:
+            pane.view.action_seek(max(0, int(report.window[0]) - int(motion.fps * SEAM_LEAD_S)))
+        shown = seam_summary(report.metrics or {})
         self._state(f"result: {motion.n_frames} frames{' · ' + shown if shown else ''} · e saves it")
 
     def action_leave_field(self) -> None:

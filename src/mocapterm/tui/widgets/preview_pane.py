@@ -1,4 +1,4 @@
-"""PreviewPane: the preview player of the preview plugin, or a note that it is missing.
+"""PreviewPane: a frame around the preview player.
 
 The player (and the renderer behind it) is imported and mounted on the first clip shown,
 not at start-up: opening the library does not wait for it.
@@ -9,16 +9,12 @@ from __future__ import annotations
 from textual.containers import Container
 from textual.widgets import Static
 
-from ..integrations import Missing, motion_view_class
-
 
 class PreviewPane(Container):
-    """Holds a MotionView (``load(data)``, its own play/step/orbit/zoom keys) when installed."""
+    """Holds a MotionView (``load(data)``, its own play/step/orbit/zoom keys)."""
 
     DEFAULT_CSS = """
     PreviewPane { height: 1fr; }
-    PreviewPane > .needs-plugin { color: $warning; padding: 1 1 0 1; }
-    PreviewPane > .needs-plugin-reason { color: $text-muted; padding: 0 1; }
     PreviewPane > .preview-idle { color: $text-muted; padding: 1; }
     """
 
@@ -27,7 +23,6 @@ class PreviewPane(Container):
         self.title = title
         self.eager = eager          # mount the player at once (screens other than the library)
         self.view = None
-        self.missing: Missing | None = None
 
     def compose(self):
         yield Static(f"{self.title or 'preview'}: nothing shown yet", classes="preview-idle")
@@ -41,18 +36,12 @@ class PreviewPane(Container):
         return self.view is not None
 
     def _ensure_view(self) -> bool:
-        """Mount the player on first use; say why not where the plugin is missing."""
-        if self.view is not None or self.missing is not None:
-            return self.view is not None
-        cls = motion_view_class()
-        self.remove_children()
-        if isinstance(cls, Missing):
-            self.missing = cls
-            self.mount(Static(f"{cls.feature} needs the {cls.plugin} plugin", classes="needs-plugin"),
-                       Static(cls.reason, classes="needs-plugin-reason"))
-            return False
-        self.view = cls()
-        self.mount(self.view)
+        """Mount the player on first use."""
+        if self.view is None:
+            from ...render.widget import MotionView
+            self.remove_children()
+            self.view = MotionView()
+            self.mount(self.view)
         return True
 
     def show(self, data, joint_colors=None) -> None:
