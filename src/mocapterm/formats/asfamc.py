@@ -527,6 +527,7 @@ class ASFFormat(FormatPlugin):
     name = "asf"
     description = "Acclaim skeleton (CMU .asf): its rest pose as one frame (read)"
     extensions = (".asf",)
+    companion_of = (".amc",)
     kind = "skeleton"
 
     def sniff(self, head: bytes) -> float:

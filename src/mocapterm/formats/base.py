@@ -33,6 +33,9 @@ class FormatPlugin:
     kind: str = "skeleton"          # "skeleton" or "markers": what read() returns
     writes: tuple[str, ...] = ()    # kinds write() accepts; empty: no writer
     read_options: dict = {}         # {option: converter such as float or Path}: what read() takes
+    # Extensions of the files this format's files describe (an ASF skeleton beside its AMC
+    # takes): such a file in a folder with one of them is not a clip of its own in batches.
+    companion_of: tuple[str, ...] = ()
     # How closely write-then-read gives data back (the conformance kit checks it): world
     # positions within this share of the clip's size, world rotations within these degrees.
     # A lossy format (one that stores through a lossy codec) declares its own.
