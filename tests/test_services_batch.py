@@ -59,7 +59,7 @@ def test_compress_goes_past_every_bad_file_and_names_each_once(mixed_archive, tm
     root, n_good, bad = mixed_archive
     out = tmp_path / "packed" / "here"                  # a batch makes its output folder
     start = time.monotonic()
-    r = mocapterm("compress", root, "-o", out, "--codec", "lossless", "--timeout", "60", timeout=600)
+    r = mocapterm("compress", root, "-o", out, "--codec", "lossless", "--timeout", "20", timeout=600)
     assert time.monotonic() - start < 300
     assert r.returncode == 1, r.stderr
     made = sorted(p.name for p in out.rglob("*.mcz"))
@@ -74,7 +74,7 @@ def test_compress_goes_past_every_bad_file_and_names_each_once(mixed_archive, tm
 
 def test_scan_catalogues_every_file_and_lists_the_bad_ones(mixed_archive):
     root, n_good, bad = mixed_archive
-    r = mocapterm("scan", root, "--json", "--timeout", "60", timeout=600)
+    r = mocapterm("scan", root, "--json", "--timeout", "20", timeout=600)
     report = json.loads(r.stdout)
     assert report["found"] == n_good + len(bad) + 1, r.stderr
     assert set(bad) <= set(report["error_paths"]) <= set(bad) | {"deep.bvh"}
