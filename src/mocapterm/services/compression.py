@@ -10,10 +10,8 @@ from pathlib import Path
 
 from ..errors import UsageError
 from .batch import Batch, FileJob, run_jobs
-from .files import (_recorder, _show, _size, _skip_if_current, batch_targets, clip_files,
-                    is_batch, prepare_batch_folder)
+from .files import OutputPlan, _size, clip_files
 from .jobs import Outcome, Task
-from .ledger import Ledger
 
 
 @dataclass(frozen=True)
@@ -57,24 +55,10 @@ def compress(ctx, request: CompressRequest, *, fail_fast: bool = False) -> Batch
     codec.resolve(request.params)                   # bad values fail before any work
     files = clip_files(request.inputs, kinds=("skeleton",))
     files = [f for f in files if not f.name.lower().endswith(".mcz")]
-    if not files:
-        raise UsageError("no motion files found in the inputs")
-    if is_batch(request.inputs, files, request.output):
-        targets = batch_targets(request.inputs, files, request.output, ".mcz")
-        ledger = Ledger.open(prepare_batch_folder(request.output))
-    else:
-        targets, ledger = {files[0]: request.output}, None
-    settings = request.settings()
-    jobs = []
-    for f, target in targets.items():
-        known = _skip_if_current(ledger, f, target, settings, request.force)
-        args = (_show(f), _show(target), codec.name, request.params, request.read_options,
-                ledger is not None)
-        jobs.append(FileJob(_show(f), Task(_show(f), compress_task, args), known, _size(f)))
+    plan = OutputPlan(request.inputs, files, request.output, ".mcz", request.settings(), request.force)
     describe = lambda d: f"{d['file_bytes']} bytes ({d['ratio_acl']:.1f}:1 on ACL's basis)"  # noqa: E731
-    batch = run_jobs(ctx, jobs, _recorder(ledger, targets, settings, describe), fail_fast=fail_fast)
-    batch.single = ledger is None
-    return batch
+    return plan.run(ctx, compress_task, (codec.name, request.params, request.read_options),
+                    describe, fail_fast)
 
 
 # --- decompress ---------------------------------------------------------------------------

@@ -13,7 +13,6 @@ import os
 import threading
 from dataclasses import dataclass, field
 
-from ..errors import UsageError
 from .jobs import Engine, Limits
 
 SCHEDULER_ENV = "MOCAPTERM_SCHEDULER"
@@ -151,9 +150,3 @@ def activate(ctx: AppContext) -> AppContext:
     with _SWITCH:
         _ACTIVE = ctx
     return ctx
-
-
-def require_jobs(jobs: int | None) -> int | None:
-    if jobs is not None and jobs < 0:
-        raise UsageError(f"--jobs must be 0 (one a core) or more, got {jobs}")
-    return jobs or None

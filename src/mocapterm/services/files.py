@@ -132,31 +132,54 @@ def convert(ctx, request: ConvertRequest, *, fail_fast: bool = False) -> Batch:
     skipped unless ``force``."""
     from ..io import format_named
     files = clip_files(request.inputs)
-    if not files:
-        raise UsageError("no motion files found in the inputs")
+    ext = None
     if is_batch(request.inputs, files, request.output):
         if not request.to_format:
             raise UsageError("converting several files needs --to FORMAT (the format of the outputs)")
         ext = format_named(request.to_format).extensions[0]
-        targets = batch_targets(request.inputs, files, request.output, ext)
-        ledger = Ledger.open(prepare_batch_folder(request.output))
-    else:
-        targets, ledger = {files[0]: request.output}, None
-    settings = request.settings()
-    jobs = []
-    for f, target in targets.items():
-        known = _skip_if_current(ledger, f, target, settings, request.force)
-        args = (_show(f), _show(target), request.to_format, request.from_format, request.units,
-                request.precision, request.read_options, ledger is not None)
-        jobs.append(FileJob(_show(f), Task(_show(f), convert_task, args), known, _size(f)))
-    batch = run_jobs(ctx, jobs, _recorder(ledger, targets, settings,
-                                          lambda d: f"{d['format']}, {d['frames']} frames"),
-                     fail_fast=fail_fast)
-    batch.single = ledger is None
-    return batch
+    plan = OutputPlan(request.inputs, files, request.output, ext or "", request.settings(), request.force)
+    extra = (request.to_format, request.from_format, request.units, request.precision,
+             request.read_options)
+    return plan.run(ctx, convert_task, extra, lambda d: f"{d['format']}, {d['frames']} frames",
+                    fail_fast)
 
 
 # --- shared by the batches that write one output a file ---------------------------------------
+
+@dataclass
+class OutputPlan:
+    """Where each file of a writing batch goes (``output`` itself for one file, else a file
+    named like the input with extension ``ext`` in the output folder), and which outputs
+    are already up to date (its ledger)."""
+
+    inputs: tuple
+    files: list[Path]
+    output: Path
+    ext: str
+    settings: dict
+    force: bool = False
+
+    def __post_init__(self):
+        if not self.files:
+            raise UsageError("no motion files found in the inputs")
+        if is_batch(self.inputs, self.files, self.output):
+            self.targets = batch_targets(self.inputs, self.files, self.output, self.ext)
+            self.ledger = Ledger.open(prepare_batch_folder(self.output))
+        else:
+            self.targets, self.ledger = {self.files[0]: self.output}, None
+
+    def run(self, ctx, task_fn, extra: tuple, describe, fail_fast: bool) -> Batch:
+        """The batch of ``task_fn(source, target, *extra, make_folder)`` over the files."""
+        jobs = []
+        for f, target in self.targets.items():
+            known = _skip_if_current(self.ledger, f, target, self.settings, self.force)
+            args = (_show(f), _show(target), *extra, self.ledger is not None)
+            jobs.append(FileJob(_show(f), Task(_show(f), task_fn, args), known, _size(f)))
+        batch = run_jobs(ctx, jobs, _recorder(self.ledger, self.targets, self.settings, describe),
+                         fail_fast=fail_fast)
+        batch.single = self.ledger is None
+        return batch
+
 
 def is_batch(inputs, files, output: Path) -> bool:
     return output.is_dir() or len(files) > 1 or any(Path(p).is_dir() for p in inputs)

@@ -12,7 +12,7 @@ from __future__ import annotations
 import os
 import threading
 from collections.abc import Callable, Iterable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Protocol
 
 from ..errors import MocaptermError
@@ -105,7 +105,7 @@ class Engine(Protocol):
 
     def run(self, tasks: Iterable[Task], cancel: threading.Event | None = None) -> Iterator[Outcome]:
         """Yield one Outcome per task as each completes. Setting ``cancel`` stops handing
-        out tasks; the ones running finish or are stopped, and the iterator ends."""
+        out tasks and stops the ones running (they give no outcome); the iterator ends."""
 
     def close(self) -> None:
         """Stop the workers this engine started."""
@@ -130,13 +130,3 @@ def run_inline(task: Task, debug: bool = False) -> Outcome:
 def internal_error(exc: BaseException) -> str:
     text = " ".join(str(exc).split())
     return f"internal error: {type(exc).__name__}" + (f": {text}" if text else "")
-
-
-@dataclass
-class RunStats:
-    """Counts an engine keeps while it runs (shown by benchmarks and --json summaries)."""
-
-    started: int = 0
-    finished: int = 0
-    restarted_workers: int = 0
-    errors: list[str] = field(default_factory=list)

@@ -104,8 +104,8 @@ class LocalEngine:
                     worker = self._idle.pop() if self._idle else _Worker(self._context, self.limits)
                     worker.give(queue.popleft(), self.limits.timeout_s)
                     running.append(worker)
-                if not running:
-                    return
+                if not running or _set(cancel):
+                    return                  # (cancelled: the finally stops the running tasks)
                 for outcome, worker, reusable in self._collect(running):
                     running.remove(worker)
                     if reusable:
