@@ -142,13 +142,11 @@ def test_open_without_a_terminal_is_one_error_line(tmp_path):
 
 
 def test_an_output_that_cannot_be_created_is_one_error_line(tmp_path, monkeypatch):
-    import tempfile
-
-    def refuse(*args, **kwargs):
+    def refuse(*args, **kwargs):   # a read-only folder (root ignores the permission bits)
         raise PermissionError(13, "Permission denied")
-    monkeypatch.setattr(tempfile, "mkdtemp", refuse)
+    monkeypatch.setattr(os, "mkdir", refuse)
     res = run("convert", REST, tmp_path / "x.bvh")
-    assert (res.exit_code, res.output) == (1, f"error: {tmp_path / 'x.bvh'}: cannot write here: Permission denied\n")
+    assert (res.exit_code, res.output) == (1, f"error: {tmp_path / 'x.bvh'}: cannot write here (Permission denied)\n")
 
 
 def test_an_unknown_unit_is_one_error_line():

@@ -143,9 +143,9 @@ def test_asf_option_reads_an_amc_whose_skeleton_is_elsewhere(corpus, tmp_path):
     (["--read-option", "fps=fast"], "read option fps='fast': expected a number"),
     (["--read-option", "speed=2"], "format amc takes no read option 'speed' (it takes: asf, fps)"),
 ])
-def test_read_option_errors_are_one_line(corpus, args, message):
+def test_read_option_errors_are_one_line(corpus, tmp_path, args, message):
     amc = corpus / "asfamc" / "02_01.amc"
-    result = CliRunner().invoke(cli, ["convert", *args, str(amc), "/nonexistent/x.bvh"])
+    result = CliRunner().invoke(cli, ["convert", *args, str(amc), str(tmp_path / "x.bvh")])
     assert result.exit_code != 0 and message in result.output
     assert "Traceback" not in result.output
 

@@ -17,29 +17,49 @@ import click
 
 from . import __version__
 from .cli_read_options import read_option_flags
-from .errors import MocaptermError, MocaptermWarning
+from .errors import MocaptermError, MocaptermWarning, UsageError
+from .text import printable
 
 DEFAULT_COMMANDS = ("open", "info")   # `mocapterm PATH` runs the first that is installed
 
 
 class UserError(click.ClickException):
-    """A MocaptermError on its way to the terminal: one line on stderr, exit status 1."""
+    """A MocaptermError on its way to the terminal: one line on stderr, exit status 1
+    (control characters of the names in it escaped, so the line stays one line)."""
 
     def show(self, file=None):
-        click.echo(f"error: {self.message}", err=True)
+        from .text import printable
+        click.echo(f"error: {printable(self.message)}", err=True)
+
+
+class UnknownCommand(UserError):
+    """A first argument that is neither a command nor an existing path (exit status 2,
+    click's for usage errors)."""
+
+    exit_code = 2
 
 
 def _interactive() -> bool:
     return sys.stdin.isatty() and sys.stdout.isatty()
 
 
+def _lift_debug(args: list[str]) -> list[str]:
+    """``--debug`` anywhere before ``--`` moved to the front, where the group reads it."""
+    end = args.index("--") if "--" in args else len(args)
+    if "--debug" not in args[:end]:
+        return args
+    return ["--debug"] + [a for a in args[:end] if a != "--debug"] + args[end:]
+
+
 class MocaptermGroup(click.Group):
-    """Routes ``mocapterm PATH...`` to the default command and turns project errors into
-    one-line messages."""
+    """Routes ``mocapterm PATH...`` to the default command, says so when a first word is
+    neither a command nor a path, and turns project errors into one-line messages."""
 
     def parse_args(self, ctx, args):
+        args = _lift_debug(list(args))
         first = next((a for a in args if not a.startswith("-")), None)
         if first is not None and first not in self.commands:
+            self._refuse_unknown_command(first)
             default = self.default_command(args)
             if default:
                 i = args.index(first)
@@ -47,6 +67,22 @@ class MocaptermGroup(click.Group):
         elif first is None and "--help" not in args and "--version" not in args and self.default_command() == "open":
             args = list(args) + ["open"]
         return super().parse_args(ctx, args)
+
+    def _refuse_unknown_command(self, word: str) -> None:
+        """A word that is no path: the nearest command names when one is close (a typo),
+        else a pointer to the list; a word that looks like a path goes to the default
+        command, which says the file is missing."""
+        import difflib
+        from .text import printable
+        if os.path.lexists(word):
+            return
+        near = difflib.get_close_matches(word, sorted(self.commands), n=3, cutoff=0.6)
+        if near:
+            raise UnknownCommand(f"no such command {printable(word)!r}; did you mean "
+                                 f"{' or '.join(repr(n) for n in near)}?")
+        if os.sep not in word and "." not in word:
+            raise UnknownCommand(f"no such command or file {printable(word)!r} "
+                                 "(mocapterm --help lists the commands)")
 
     def default_command(self, args=()) -> str | None:
         """`open` for at most one folder in a terminal; else `info` (files, several paths,
@@ -56,6 +92,7 @@ class MocaptermGroup(click.Group):
         return next((c for c in DEFAULT_COMMANDS if c in self.commands and (browse or c != "open")), None)
 
     def invoke(self, ctx):
+        from . import signals
         try:
             return super().invoke(ctx)
         except MocaptermError as exc:
@@ -64,11 +101,14 @@ class MocaptermGroup(click.Group):
             raise UserError(str(exc)) from exc
         except (click.ClickException, click.exceptions.Exit, click.exceptions.Abort, SystemExit):
             raise
-        except KeyboardInterrupt:   # Ctrl-C: outputs are atomic, so nothing partial is left
+        except KeyboardInterrupt as exc:   # Ctrl-C or SIGTERM: outputs are atomic, nothing partial is left
             if ctx.meta.get("mocapterm.debug"):
                 raise
-            click.echo("error: interrupted", err=True)
-            sys.exit(130)
+            click.echo(f"error: {signals.describe(exc)}", err=True)
+            sys.exit(signals.exit_status(exc))
+        except BrokenPipeError:   # `mocapterm ... | head`: the reader has all it wanted
+            _silence_stdout()
+            sys.exit(141)
         except Exception as exc:  # a bug: still one line unless --debug
             if ctx.meta.get("mocapterm.debug"):
                 raise
@@ -76,11 +116,22 @@ class MocaptermGroup(click.Group):
                             "(run with --debug for the traceback)") from exc
 
 
+def _silence_stdout() -> None:
+    """Point standard output at the null device, so the interpreter's final flush of a
+    closed pipe raises nothing (Python's documented recipe for SIGPIPE)."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
 def _show_warning(message, category, filename, lineno, file=None, line=None):
+    from .text import printable
     if issubclass(category, MocaptermWarning):
-        click.echo(f"warning: {message}", err=True)
+        click.echo(f"warning: {printable(str(message))}", err=True)
     else:
-        click.echo(f"warning: {category.__name__}: {message}", err=True)
+        click.echo(f"warning: {category.__name__}: {printable(str(message))}", err=True)
 
 
 @click.group(cls=MocaptermGroup, context_settings={"help_option_names": ["-h", "--help"]})
@@ -117,7 +168,6 @@ def info(paths, as_json, format_name, units, read_options):
     """
     from . import io
     from .core import units as _units
-    from .errors import UsageError
     try:
         units = _units.canonical(units) if units else None
     except ValueError as exc:   # before any file: the option is wrong, not the files
@@ -159,15 +209,31 @@ def _print_info(paths, results):
 @click.option("--units", help="Override the input's length unit.")
 @click.option("--precision", type=click.IntRange(1, 12), default=None,
               help="Decimals of text formats (default: the format's own).")
+@click.option("--json", "as_json", is_flag=True, help="Print what was written as a JSON object.")
 @read_option_flags
-def convert(source, target, to_format, from_format, units, precision, read_options):
+def convert(source, target, to_format, from_format, units, precision, as_json, read_options):
     """Convert SOURCE into TARGET (skeleton -> skeleton, markers -> markers, skeleton ->
-    markers as joint positions). The output is written atomically."""
+    markers as joint positions). The output is written atomically; TARGET - is standard
+    output (with --to). TARGET may not be SOURCE (nor a link to it).
+
+    JSON keys: input, output, format, kind, frames.
+    """
     from . import io
+    from .outputs import check_output, inputs_of, is_stdout
+    inputs = inputs_of(source, read_options=read_options)
+    check_output(target, inputs)                 # before the read: a refusal costs nothing
+    if as_json and is_stdout(target):
+        raise UsageError("--json and TARGET - both print on standard output; choose one")
     data = io.load(source, from_format, units=units, **read_options)
     opts = {} if precision is None else {"precision": precision}
-    fmt = io.save_as(data, target, to_format, **opts)
-    click.echo(f"{target}: {fmt.name}, {data.n_frames} frames", err=True)
+    fmt = io.save_as(data, target, to_format, inputs=inputs, **opts)
+    from .core.motion import Motion
+    kind = "skeleton" if isinstance(data, Motion) and "skeleton" in fmt.writes else "markers"
+    if as_json:
+        click.echo(json.dumps({"input": str(source), "output": str(target), "format": fmt.name,
+                               "kind": kind, "frames": data.n_frames}, indent=2))
+    else:
+        click.echo(f"{printable(target)}: {fmt.name}, {data.n_frames} frames", err=True)
 
 
 @cli.command()
@@ -266,6 +332,8 @@ _register_plugin_commands()
 
 def main(argv=None):
     """Console-script entry point."""
+    from .signals import terminate_on_sigterm
+    terminate_on_sigterm()   # SIGTERM unwinds like Ctrl-C: temporary outputs are removed
     if os.environ.get("MOCAPTERM_DEBUG"):
         argv = ["--debug"] + list(sys.argv[1:] if argv is None else argv)
     return cli.main(args=argv, prog_name="mocapterm")

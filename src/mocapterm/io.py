@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-import contextlib
 import os
-import shutil
 import stat
-import tempfile
 import warnings
+from collections.abc import Iterable
 from pathlib import Path
 
 from .core import units as _units
@@ -16,7 +14,9 @@ from .core.motion import Motion
 from .errors import FormatError, MocaptermError, MocaptermWarning, UsageError
 from .formats.base import SNIFF_BYTES, FormatPlugin
 from .info import ClipInfo
+from .outputs import atomic_write, is_stdout
 from .plugins import get_registry
+from .text import printable
 
 # A sniff score this high wins over the file's extension.
 _EXTENSION_BONUS = 0.25
@@ -194,23 +194,21 @@ def set_units(data: Motion | Markers, unit: str) -> None:
 
 
 def save(data: Motion | Markers, path: str | os.PathLike, format: str | FormatPlugin | None = None,
-         **options) -> FormatPlugin:
-    """Write data to path atomically; the format comes from the name unless given."""
-    path = Path(path)
-    if format:
-        fmt = format_named(format)
-    else:
-        writers = [f for f in formats_for_extension(path) if f.can_write]
-        if not writers:
-            raise UsageError(f"{path}: no format writes files named like this; pass a format "
-                             f"(writers: {', '.join(f.name for f in formats() if f.can_write)})")
-        fmt = writers[0]
+         *, inputs: Iterable[str | os.PathLike] = (), **options) -> FormatPlugin:
+    """Write data to path atomically; the format comes from the name unless given.
+
+    ``path`` may be ``-`` (standard output, with a format named) or a symbolic link (its
+    target is replaced). Raises UsageError when path is one of ``inputs`` or cannot be an
+    output (see ``mocapterm.outputs``), FormatError when the writer refuses the data.
+    """
+    fmt = _writer_for(path, format)
     kind = "skeleton" if isinstance(data, Motion) else "markers"
     if not fmt.can_write or kind not in fmt.writes:
         hint = ("; save_as writes a skeleton's joints as markers"
                 if kind == "skeleton" and "markers" in fmt.writes else "")
-        raise UsageError(f"{path}: format {fmt.name} does not write {kind} data{hint}")
-    with atomic_output(path) as tmp:
+        raise UsageError(f"{printable(path)}: format {fmt.name} does not write {kind} data{hint}")
+    stdout_name = "stdout" + (fmt.extensions[0] if fmt.extensions else "")
+    with atomic_output(path, inputs, stdout_name=stdout_name) as tmp:
         try:
             fmt.write(data, tmp, **options)
         except FormatError as exc:   # the writer saw the temporary name; the user knows the target
@@ -220,49 +218,40 @@ def save(data: Motion | Markers, path: str | os.PathLike, format: str | FormatPl
     return fmt
 
 
-@contextlib.contextmanager
-def atomic_output(path: str | os.PathLike):
-    """Yield a temporary path beside `path`; on success rename it into place, else remove it.
+def _writer_for(path, format: str | FormatPlugin | None) -> FormatPlugin:
+    if format:
+        return format_named(format)
+    if is_stdout(path):
+        raise UsageError("-: standard output has no extension to pick a format from; name "
+                         "one (--to bvh, --to trc, ...)")
+    writers = [f for f in formats_for_extension(path) if f.can_write]
+    if not writers:
+        raise UsageError(f"{printable(path)}: no format writes files named like this; pass a format "
+                         f"(writers: {', '.join(f.name for f in formats() if f.can_write)})")
+    return writers[0]
+
+
+def atomic_output(path: str | os.PathLike, inputs: Iterable[str | os.PathLike] = (), *,
+                  stdout_name: str = "stdout"):
+    """A context manager yielding a temporary path beside ``path``; on success it is renamed
+    into place, else removed (``mocapterm.outputs.atomic_write``: inputs are never
+    overwritten, links are written through, devices and FIFOs refused, ``-`` is standard
+    output, stale temporaries of the target cleaned).
 
     The temporary file has the target's own name, in a hidden folder beside it, so a
     writer that records its file's name (TRC's header) records the right one."""
-    path = Path(path)
-    directory = path.parent if str(path.parent) else Path(".")
-    if not directory.is_dir():
-        raise UsageError(f"{path}: the directory {directory} does not exist")
-    try:
-        folder = tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
-    except OSError as exc:   # a read-only or special folder
-        raise UsageError(f"{path}: cannot write here: {exc.strerror or exc}") from None
-    tmp = Path(folder) / path.name
-    try:
-        yield tmp
-        os.chmod(tmp, _new_file_mode(path))   # a saved file is an ordinary file
-        os.replace(tmp, path)
-    finally:
-        shutil.rmtree(folder, ignore_errors=True)
-
-
-def _new_file_mode(path: Path) -> int:
-    """The mode a file written in place would get: the target's own if it exists, else
-    0666 less the umask."""
-    try:
-        return path.stat().st_mode & 0o7777
-    except OSError:
-        umask = os.umask(0)
-        os.umask(umask)
-        return 0o666 & ~umask
+    return atomic_write(path, inputs, stdout_name=stdout_name)
 
 
 def save_as(data: Motion | Markers, path: str | os.PathLike, format: str | FormatPlugin | None = None,
-            **options) -> FormatPlugin:
+            *, inputs: Iterable[str | os.PathLike] = (), **options) -> FormatPlugin:
     """Like save, but a skeleton motion becomes joint-position markers when the target
     format takes only markers (BVH -> TRC)."""
-    fmt = format_named(format) if format else next(
-        (f for f in formats_for_extension(path) if f.can_write), None)
+    fmt = format_named(format) if format else (None if is_stdout(path) else next(
+        (f for f in formats_for_extension(path) if f.can_write), None))
     if fmt is not None and isinstance(data, Motion) and "skeleton" not in fmt.writes and "markers" in fmt.writes:
         data = Markers.from_motion(data)
-    return save(data, path, fmt, **options)
+    return save(data, path, fmt, inputs=inputs, **options)
 
 
 def iter_motion_files(paths) -> "list[Path]":

@@ -6,7 +6,6 @@ Added to the ``mocapterm`` group through the ``register_commands`` hook like any
 from __future__ import annotations
 
 import os
-import re
 import sys
 from pathlib import Path
 
@@ -16,16 +15,7 @@ from ..cli_read_options import read_option_flags
 from ..errors import UsageError
 from ..plugins import hookimpl
 
-_LENGTH = re.compile(r"^\s*([0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\s*(cm|mm|m|in)?\s*$")
-
-
-def parse_length_cm(text: str) -> float:
-    """'0.01cm', '0.1mm', '0.0001m' or a bare number (cm) -> centimetres."""
-    from ..core import units
-    m = _LENGTH.match(text or "")
-    if not m:
-        raise UsageError(f"expected a length such as 0.01cm or 0.1mm, got {text!r}")
-    return float(m.group(1)) * units.scale(m.group(2) or "cm", "cm")
+from ..core.units import parse_length_cm  # noqa: F401  (moved to core/units.py; compress and report use it)
 
 
 def parse_params(items, codec_names, max_error: str | None) -> dict:
@@ -123,13 +113,24 @@ def _targets(inputs, files, output: Path) -> dict:
 @click.command()
 @click.argument("source", type=click.Path(exists=True, dir_okay=False, path_type=Path))
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, path_type=Path),
-              help="Output file; its extension picks the format (.bvh, .acl.sjson, ...).")
+              help="Output file; its extension picks the format (.bvh, .acl.sjson, ...); - is "
+                   "standard output (with --to).")
 @click.option("--to", "to_format", help="Output format (default: from the extension).")
 @click.option("--frames", help="Only frames START:STOP (decodes only the chunks that hold them).")
-def decompress(source, output, to_format, frames):
-    """Decode a .mcz container into a motion file (written atomically)."""
+@click.option("--json", "as_json", is_flag=True, help="Print what was written as a JSON object.")
+def decompress(source, output, to_format, frames, as_json):
+    """Decode a .mcz container into a motion file (written atomically; never over SOURCE).
+
+    JSON keys: input, output, format, frames.
+    """
+    import json
     from .. import io
+    from ..outputs import check_output, is_stdout
+    from ..text import printable
     from .container import McZFile
+    check_output(output, [source])
+    if as_json and is_stdout(output):
+        raise UsageError("--json and -o - both print on standard output; choose one")
     f = McZFile(source)
     if frames:
         a, sep, b = frames.partition(":")
@@ -142,8 +143,12 @@ def decompress(source, output, to_format, frames):
         motion = f.read_frames(start, stop)
     else:
         motion = f.read_all()
-    fmt = io.save(motion, output, to_format)
-    click.echo(f"{output}: {fmt.name}, {motion.n_frames} frames", err=True)
+    fmt = io.save(motion, output, to_format, inputs=[source])
+    if as_json:
+        click.echo(json.dumps({"input": str(source), "output": str(output), "format": fmt.name,
+                               "frames": motion.n_frames}, indent=2))
+    else:
+        click.echo(f"{printable(output)}: {fmt.name}, {motion.n_frames} frames", err=True)
 
 
 @click.command()

@@ -11,6 +11,7 @@ it and skip the guess; users override either with ``--units``.
 from __future__ import annotations
 
 import math
+import re
 
 # Metres per unit.
 UNITS: dict[str, float] = {
@@ -59,3 +60,43 @@ def infer_from_height(height: float) -> str:
         if err < best_err:
             best, best_err = unit, err
     return best
+
+
+# The units a length typed on the command line may carry (the CMU unit is a file's, not a
+# person's).
+TYPED_UNITS = ("m", "dm", "cm", "mm", "in", "ft")
+_NUMBER_AND_UNIT = re.compile(r"^\s*([-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?)\s*([A-Za-z]*)\s*$")
+
+
+def parse_length(text: str, to_unit: str = "cm", *, option: str = "a length") -> float:
+    """A typed length such as '0.01cm', '0.1 mm' or '1e-4m' in ``to_unit``.
+
+    The unit is required: a bare number is refused (0.01 could be centimetres or metres, a
+    factor of a hundred apart). Raises ValueError naming ``option`` and what is wrong: no
+    number, no unit, an unknown unit (the accepted ones listed), or a length that is not a
+    positive finite number.
+    """
+    units = ", ".join(TYPED_UNITS)
+    m = _NUMBER_AND_UNIT.match(text or "")
+    if not m:
+        raise ValueError(f"{option} {text!r}: expected a number and a unit, e.g. 0.01cm "
+                         f"(units: {units})")
+    value, unit = float(m.group(1)), m.group(2)
+    if not unit:
+        raise ValueError(f"{option} {text!r}: give the unit, e.g. {m.group(1)}cm or "
+                         f"{m.group(1)}mm (units: {units})")
+    unit = _ALIASES.get(unit.lower(), unit.lower())
+    if unit not in TYPED_UNITS:
+        raise ValueError(f"{option} {text!r}: unknown unit {m.group(2)!r} (units: {units})")
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(f"{option} {text!r}: a length must be positive")
+    return value * scale(unit, to_unit)
+
+
+def parse_length_cm(text: str, *, option: str = "--max-error") -> float:
+    """``parse_length`` in centimetres, raising the project's UsageError (a bad option)."""
+    from ..errors import UsageError
+    try:
+        return parse_length(text, "cm", option=option)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None

@@ -12,6 +12,7 @@ import numpy as np
 
 from ..cli_read_options import read_option_flags
 from ..errors import UsageError
+from ..text import printable
 
 PICTURE_DEFAULT = (640, 480)
 MAX_PIXELS_SIDE = 4096
@@ -37,8 +38,10 @@ GIF_MAX_FPS = 50.0
 @click.option("--renderer", "renderer_name", default="auto", show_default=True,
               help="gl, soft, a plugin's renderer (see mocapterm plugins), or auto: the best "
                    "that works here (a notice says when it falls back).")
-@click.option("--png", type=click.Path(dir_okay=False, path_type=Path), help="Write the frame as a PNG.")
-@click.option("--gif", type=click.Path(dir_okay=False, path_type=Path), help="Write an animated GIF.")
+@click.option("--png", type=click.Path(dir_okay=False, path_type=Path),
+              help="Write the frame as a PNG (- for standard output).")
+@click.option("--gif", type=click.Path(dir_okay=False, path_type=Path),
+              help="Write an animated GIF (- for standard output).")
 @click.option("--fps", type=float, help="GIF frames a second (default: the clip's, at most 25).")
 @click.option("--from", "from_s", type=float, help="GIF start in seconds (default 0).")
 @click.option("--to", "to_s", type=float, help="GIF end in seconds (default: the end).")
@@ -61,11 +64,16 @@ def preview(file, frame_index, time_s, size, camera_text, follow, trail, sticks,
     ({frames_drawn, fps, bytes_per_frame, protocol}).
     """
     from .. import io
+    from ..outputs import check_outputs, inputs_of, is_stdout
     from .framing import CameraSpec
     from .renderer import choose_renderer
 
     if frame_index is not None and time_s is not None:
         raise UsageError("give --frame or --time, not both")
+    inputs = inputs_of(file, read_options=read_options)
+    check_outputs([png, gif], inputs)     # before the read and the rendering
+    if as_json and any(p is not None and is_stdout(p) for p in (png, gif)):
+        raise UsageError("--json and a picture on - (standard output) both print there; choose one")
     if play and not (os.isatty(0) and os.isatty(1)):
         raise UsageError("--play needs a terminal (stdin and stdout)")
     data = io.load(file, format_name, **read_options)
@@ -83,11 +91,11 @@ def preview(file, frame_index, time_s, size, camera_text, follow, trail, sticks,
               "time_s": round(index / scene.fps, 6)}
     pixels = _size(size, MAX_PIXELS_SIDE, "--size") if (png or gif) and size else PICTURE_DEFAULT
     if png:
-        _write_png(png, renderer, scene, spec, index, pixels, trail_index, not no_label)
+        _write_png(png, renderer, scene, spec, index, pixels, trail_index, not no_label, inputs)
         report["png"] = str(png)
     if gif:
         report["gif"] = _write_gif(gif, renderer, scene, spec, pixels, trail_index, not no_label,
-                                   fps, from_s, to_s)
+                                   fps, from_s, to_s, inputs)
     if play:
         report["played"] = _play(scene, renderer, spec, protocol, trail_index, index,
                                  _size(size, MAX_CELLS_SIDE, "--size") if size and not (png or gif) else None)
@@ -151,12 +159,12 @@ def _picture(renderer, scene, spec, index, pixels, trail, label, camera=None):
     return draw(renderer, scene, camera, index, pixels, trail=trail, overlay=label)
 
 
-def _write_png(path: Path, renderer, scene, spec, index, pixels, trail, label):
+def _write_png(path: Path, renderer, scene, spec, index, pixels, trail, label, inputs):
     from PIL import Image
 
     from ..io import atomic_output
     image = _picture(renderer, scene, spec, index, pixels, trail, label)
-    with atomic_output(path) as tmp:
+    with atomic_output(path, inputs, stdout_name="stdout.png") as tmp:
         Image.fromarray(image).save(tmp, format="PNG", optimize=True)
 
 
@@ -177,7 +185,8 @@ def _gif_frames(scene, fps, from_s, to_s) -> tuple[np.ndarray, float]:
     return np.array([scene.frame_at(t) for t in times.tolist()], np.intp), fps
 
 
-def _write_gif(path: Path, renderer, scene, spec, pixels, trail, label, fps, from_s, to_s) -> dict:
+def _write_gif(path: Path, renderer, scene, spec, pixels, trail, label, fps, from_s, to_s,
+               inputs) -> dict:
     from PIL import Image
     from rich.progress import Progress
 
@@ -186,7 +195,7 @@ def _write_gif(path: Path, renderer, scene, spec, pixels, trail, label, fps, fro
     camera = spec.camera(scene, pixels, frame=int(frames[0]))
     console = _stderr_console()   # no bar (nor its closing newline) where stderr is no terminal
     with Progress(transient=True, console=console, disable=not console.is_terminal) as progress:
-        task = progress.add_task(f"GIF {path.name}", total=len(frames))
+        task = progress.add_task(f"GIF {printable(path.name)}", total=len(frames))
 
         def pictures():
             for i in frames.tolist():
@@ -196,7 +205,7 @@ def _write_gif(path: Path, renderer, scene, spec, pixels, trail, label, fps, fro
 
         seq = pictures()
         first = next(seq)
-        with atomic_output(path) as tmp:
+        with atomic_output(path, inputs, stdout_name="stdout.gif") as tmp:
             first.save(tmp, format="GIF", save_all=True, append_images=seq,
                        duration=int(round(1000.0 / fps)), loop=0, disposal=1)
     return {"path": str(path), "frames": len(frames), "fps": fps}
@@ -235,6 +244,6 @@ def _show_still(scene, renderer, spec, protocol, trail, index, cells, file):
         out.write(encode_sixel(image) + b"\n")
     else:
         out.write(encode_kitty(image, lay.cols, lay.rows) + b"\n" * lay.rows)
-    out.write(f"{file}  frame {index}/{scene.n_frames - 1}  {index / scene.fps:.2f} s  "
+    out.write(f"{printable(file)}  frame {index}/{scene.n_frames - 1}  {index / scene.fps:.2f} s  "
               f"{renderer.name}\n".encode())
     out.flush()

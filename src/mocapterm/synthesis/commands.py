@@ -2,7 +2,9 @@
 
 They parse options, call the API (search, transition, choreo, graph) and print: a rich
 table on stderr for people, or the report as JSON on stdout with ``--json``. Outputs are
-written atomically (mocapterm.io.save), so a failed run leaves no partial file.
+written atomically (mocapterm.io.save), so a failed run leaves no partial file, and checked
+before any work (``mocapterm.outputs``): never over an input, never two outputs in one file.
+``-o -`` writes the motion as BVH on standard output.
 """
 
 from __future__ import annotations
@@ -89,23 +91,32 @@ def _print(renderable):
     Console(stderr=True).print(renderable)
 
 
+def _check_outputs(inputs: list, output: Path, *others: Path | None, as_json: bool = False) -> None:
+    """Refuse, before any work, outputs that would overwrite an input or each other, that
+    cannot be written where they are named, or that share standard output with --json."""
+    from ..outputs import check_outputs, is_stdout
+    check_outputs([output, *others], inputs)
+    if as_json and is_stdout(output):
+        raise UsageError("--json and -o - both print on standard output; choose one")
+
+
 def _deliver(motion, output: Path, report: dict, seams: list[dict], title: str,
-             report_path: Path | None, as_json: bool) -> None:
+             report_path: Path | None, as_json: bool, inputs: list) -> None:
     """Write the motion and the report; print the JSON, or the seam table and a summary."""
     from .. import io
-    if report_path is not None and not report_path.absolute().parent.is_dir():   # before the motion
-        raise UsageError(f"{report_path}: the directory {report_path.parent} does not exist")
-    io.save(motion, output)
+    from ..outputs import is_stdout
+    from ..text import printable
+    io.save(motion, output, "bvh" if is_stdout(output) else None, inputs=inputs)
     report["output"] = str(output)
     text = json.dumps(report, indent=2)
     if report_path is not None:
-        with io.atomic_output(report_path) as tmp:
+        with io.atomic_output(report_path, inputs) as tmp:
             tmp.write_text(text + "\n", encoding="utf-8")
     if as_json:
         click.echo(text)
         return
     _print(_seam_table(title, seams))
-    click.echo(f"{output}: {motion.n_frames} frames", err=True)
+    click.echo(f"{printable(output)}: {motion.n_frames} frames", err=True)
 
 
 # --- transition ------------------------------------------------------------------------------
@@ -141,8 +152,11 @@ def transition(clip_a, clip_b, output, method, window, decay, n_candidates, pick
     linear crossfade on the same transition: seam jerk ratio (<= 1: as smooth as the
     captures), foot skating and pose jump beside the sources' own figures.
     """
+    from ..outputs import inputs_of
     from .search import DEFAULT_WINDOW_S, find_transitions
     from .transition import compare_methods
+    inputs = inputs_of(clip_a, clip_b, read_options=read_options)
+    _check_outputs(inputs, output, preview_path, report_path, as_json=as_json)
     options = _decay_options(method, decay)
     a, b = _load_motion(clip_a, read_options), _load_motion(clip_b, read_options)
     search_window = DEFAULT_WINDOW_S if window == "auto" else window
@@ -176,7 +190,7 @@ def transition(clip_a, clip_b, output, method, window, decay, n_candidates, pick
                          trail=motion.skeleton.names[feet_found[-1]] if feet_found else None)
         report["preview"] = str(preview_path)
     _deliver(motion, output, report, seams, f"{clip_a.name} -> {clip_b.name}: A {chosen.frame_a / fps:.2f}s, "
-             f"B {chosen.frame_b / fps:.2f}s, cost {chosen.cost:.1f} cm", report_path, as_json)
+             f"B {chosen.frame_b / fps:.2f}s, cost {chosen.cost:.1f} cm", report_path, as_json, inputs)
 
 
 # --- choreo ----------------------------------------------------------------------------------
@@ -196,6 +210,8 @@ def choreo(plan_path, output, report_path, as_json, read_options):
     from .choreo import Plan, choreograph, load_clips
     from .pairing import SynthesisError
     plan = Plan.load(plan_path)
+    inputs = _plan_inputs(plan_path, plan, read_options)
+    _check_outputs(inputs, output, report_path, as_json=as_json)
     try:   # what the plan asks that its clips cannot do: the error names the plan
         clips = load_clips(plan, read_options=read_options)
         with _progress("transitions", not as_json) as update:
@@ -207,7 +223,17 @@ def choreo(plan_path, output, report_path, as_json, read_options):
     data = report.to_json()
     rows = [dict(s, seam=k + 1) for k, s in enumerate(data["transitions"])]
     _deliver(motion, output, data, rows, f"{plan_path.name}: {len(plan.clips)} clips, "
-             f"{data['duration_s']:.1f}s", report_path, as_json)
+             f"{data['duration_s']:.1f}s", report_path, as_json, inputs)
+
+
+def _plan_inputs(plan_path: Path, plan, read_options: dict) -> list:
+    """The plan, its clips and every file their reader options may name (a plan is data:
+    each path it names is an input no output may overwrite; a relative one is relative to
+    the plan's folder)."""
+    from ..outputs import inputs_of
+    own = [plan_path.parent / v for pc in plan.clips for v in (pc.read or {}).values()
+           if isinstance(v, str)]
+    return inputs_of(plan_path, *(pc.path for pc in plan.clips), *own, read_options=read_options)
 
 
 # --- graph -----------------------------------------------------------------------------------
@@ -233,10 +259,13 @@ def graph():
 def graph_build(paths, output, threshold, window, per_pair, max_jerk, as_json, read_options):
     """Build a motion graph from clips (directories are walked)."""
     from ..io import iter_motion_files
+    from ..outputs import inputs_of
+    from ..text import printable
     from .graph import build_graph
     files = iter_motion_files(paths)
     if not files:
         raise UsageError("no motion files found")
+    _check_outputs(inputs_of(*files, read_options=read_options), output)
     clips = [_load_motion(p, read_options) for p in files]
     with _progress("clip pairs", not as_json) as update:
         g = build_graph(clips, [str(p) for p in files], threshold_cm=threshold,
@@ -249,12 +278,12 @@ def graph_build(paths, output, threshold, window, per_pair, max_jerk, as_json, r
     if as_json:
         click.echo(json.dumps(summary, indent=2))
     else:
-        click.echo(f"{output}: {summary['nodes']} nodes, {summary['transitions']} transitions over "
+        click.echo(f"{printable(output)}: {summary['nodes']} nodes, {summary['transitions']} transitions over "
                    f"{len(summary['clips_kept'])} of {len(files)} clips", err=True)
         left_out = sorted({p.name for p in files} - set(summary["clips_kept"]))
         if left_out:
             click.echo(f"  left out (no way in and back out under {threshold:g} cm; a higher "
-                       f"--threshold joins them): {', '.join(left_out)}", err=True)
+                       f"--threshold joins them): {printable(', '.join(left_out))}", err=True)
 
 
 @graph.command("walk")
@@ -276,15 +305,19 @@ def graph_walk(graph_path, output, seconds, seed, visit, method, window, no_clea
 
     The clips are read again: give the reader options (--asf, --read-option) the graph was
     built with."""
+    from ..outputs import inputs_of
     from .base import get_synthesizer
     from .graph import MotionGraph, walk_graph
     get_synthesizer(method)
     win = None if window == "graph" else parse_window(window)
     g = MotionGraph.load(graph_path)
+    inputs = inputs_of(graph_path, *g.paths, read_options=read_options)
+    _check_outputs(inputs, output, report_path, as_json=as_json)
     motion, report = walk_graph(g, seconds, seed=seed, visit=list(visit), method=method,
                                 cleanup=not no_cleanup, window=win, loader=_reader(read_options))
     rows = [dict(s, seam=k + 1) for k, s in enumerate(report["transitions"])]
-    _deliver(motion, output, report, rows, f"walk: {' > '.join(report['clips'])}", report_path, as_json)
+    _deliver(motion, output, report, rows, f"walk: {' > '.join(report['clips'])}", report_path, as_json,
+             inputs)
 
 
 COMMANDS = (transition, choreo, graph)

@@ -9,14 +9,15 @@ from ..errors import UsageError
 from ..io import atomic_output
 
 
-def export_report(rows: list, path: str | Path, writers: dict) -> Path:
-    """Write ``rows`` with ``writers[suffix](rows) -> text`` (suffixes like '.md', '.csv')."""
+def export_report(rows: list, path: str | Path, writers: dict, inputs=()) -> Path:
+    """Write ``rows`` with ``writers[suffix](rows) -> text`` (suffixes like '.md', '.csv');
+    never over one of ``inputs`` (the clips, the catalogue)."""
     path = Path(path).expanduser()
     writer = writers.get(path.suffix.lower())
     if writer is None:
         raise UsageError(f"{path}: export to {', '.join(sorted(writers))}")
     text = writer(rows)
-    with atomic_output(path) as tmp:
+    with atomic_output(path, inputs) as tmp:
         tmp.write_text(text, encoding="utf-8")
     return path
 

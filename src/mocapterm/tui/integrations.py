@@ -91,11 +91,12 @@ def roundtrip(motion, codec_name: str, params: dict):
     return decoded, per_joint_error(motion, decoded)
 
 
-def write_container(target, motion, codec_name: str, params: dict) -> None:
-    """Write ``motion`` compressed by a codec as an .mcz file (atomically)."""
+def write_container(target, motion, codec_name: str, params: dict, inputs=()) -> None:
+    """Write ``motion`` compressed by a codec as an .mcz file (atomically, never over one of
+    ``inputs``)."""
     from mocapterm.codecs.container import write
     from ..io import atomic_output
-    with atomic_output(target) as tmp:
+    with atomic_output(target, inputs) as tmp:
         write(tmp, motion, codec_name, params)
 
 

@@ -239,7 +239,8 @@ class CompressionScreen(Screen):
             source = Path(data["clip"])
             target = source.with_name(f"{source.stem}.{data['codec']}.mcz")
             try:
-                write_container(target, io.load(source), data["codec"], params.get(data["codec"], {}))
+                write_container(target, io.load(source), data["codec"], params.get(data["codec"], {}),
+                                inputs=[source, self.session.catalog_path])
             except MocaptermError as exc:
                 return f"{written} .mcz files written, then {exc}"
             except OSError as exc:
@@ -309,6 +310,11 @@ class CompressionScreen(Screen):
         self.query_one("#preview-original", PreviewPane).show(original)
         self.query_one("#preview-decoded", PreviewPane).show(decoded, error_colors(per_joint))
 
+    def _inputs(self) -> list:
+        """What an export may not overwrite: the catalogue and the clips of the report."""
+        clips = [r["clip"] for r in self.rows]
+        return [self.session.catalog_path, *(c for c in clips if c)]
+
     def action_export(self) -> None:
         if not self.rows:
             self.notify("no results to export yet (g runs a report)", severity="warning")
@@ -322,7 +328,7 @@ class CompressionScreen(Screen):
             try:
                 if isinstance(writers, Missing):
                     raise UsageError(str(writers))
-                path = export_report(self.report_rows, target, writers)
+                path = export_report(self.report_rows, target, writers, self._inputs())
             except MocaptermError as exc:
                 self.notify(str(exc), severity="error")
                 return

@@ -222,7 +222,8 @@ class TransitionScreen(Screen):
             from ... import io
             target = self.session.root / name if not name.startswith(("/", "~")) else name
             try:
-                io.save(self.result, target)
+                io.save(self.result, target, inputs=[self.session.file(a), self.session.file(b),
+                                                     self.session.catalog_path])
             except (MocaptermError, UsageError) as exc:
                 self.notify(str(exc), severity="error")
                 return
