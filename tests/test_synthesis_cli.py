@@ -96,7 +96,7 @@ def test_a_report_in_a_missing_folder_fails_before_the_motion_is_written(tmp_pat
     out, rep = tmp_path / "x.bvh", tmp_path / "missing" / "r.json"
     for args in (["transition", KICK, BOW, "--window", "0.3s"], ["choreo", plan]):
         res = run(*args, "-o", out, "--report", rep)
-        assert res.exit_code == 1 and res.output.endswith(f"error: {rep}: the directory {rep.parent} does not exist\n")
+        assert res.exit_code == 1 and res.output.endswith(f"error: {rep}: the folder {rep.parent} does not exist (create it first)\n")
         assert not out.exists()
 
 

@@ -198,7 +198,7 @@ def _print_info(paths, results):
     print_info_table(results, display_base(named, [r["path"] for r in results]))
     for r in results:   # one plain line each on stderr, never wrapped to the table's width
         if "error" in r:
-            click.echo(f"error: {r['error']}", err=True)
+            click.echo(f"error: {printable(r['error'])}", err=True)
 
 
 @cli.command()
@@ -262,9 +262,9 @@ def validate(paths, as_json, format_name, read_options):
         results.append(entry)
         if not as_json:
             if entry["error"]:
-                click.echo(entry["error"])
+                click.echo(printable(entry["error"]))
             for w in entry["warnings"]:
-                click.echo(f"{path}: warning: {_strip_path(w, path)}")
+                click.echo(f"{printable(path)}: warning: {printable(_strip_path(w, path))}")
     if as_json:
         click.echo(json.dumps(results, indent=2))
     else:
@@ -302,9 +302,10 @@ def plugins(ctx, as_json):
 
 
 def _print_plugins(report):
-    from rich.console import Console
+    """The plugins table (piped, every name and list whole: no folding at 80 columns)."""
     from rich.table import Table
-    console = Console()
+    from .text import output_console
+    console = output_console()
     table = Table(show_edge=False, header_style="bold")
     for col in ("plugin", "source", "hooks", "registers"):
         table.add_column(col, overflow="fold")

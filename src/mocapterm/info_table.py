@@ -1,8 +1,10 @@
 """The table `mocapterm info` prints: one line a file, whatever the terminal's width.
 
 Paths are shown relative to a base (the folder named, or the common parent of the files
-named; the table's title says which), and a path still too long for its column loses its
-middle ("walks/…/take_03.bvh"), so rows never fold onto several lines.
+named; the table's title says which), with control characters escaped (``text.printable``:
+a name never moves the cursor or splits its row), and in a terminal a path still too long
+for its column loses its middle ("walks/…/take_03.bvh"), so rows never fold onto several
+lines. Piped, the console is wide (``text.output_console``) and every path is whole.
 """
 
 from __future__ import annotations
@@ -14,6 +16,8 @@ from rich.cells import cell_len
 from rich.console import Console
 from rich.table import Table
 from rich.text import Text
+
+from .text import output_console, printable
 
 ELLIPSIS = "…"
 MIN_FILE_WIDTH = 16
@@ -69,10 +73,10 @@ def _fit(text: str, cells: int) -> str:
 
 
 def print_info_table(results: list[dict], base: str | None, console: Console | None = None) -> None:
-    """The rows of `info` (ClipInfo.to_json() objects, or {"path", "error"})."""
-    console = console or Console()
-    wide = console.width >= 96
-    cols = ["format", "frames", "fps", "secs", "joints", "units"] + (["height"] if wide else [])
+    """The rows of `info` (ClipInfo.to_json() objects, or {"path", "error"}); the height is
+    the rest pose's, in the file's units."""
+    console = console or output_console()
+    cols = ["format", "frames", "fps", "secs", "joints", "units", "height"]
     rows = [_cells(r, cols) for r in results]
     others = sum(max([len(c)] + [cell_len(row[i].plain) for row in rows]) for i, c in enumerate(cols))
     width = max(MIN_FILE_WIDTH, console.width - others - _GAP * len(cols))
@@ -83,14 +87,14 @@ def print_info_table(results: list[dict], base: str | None, console: Console | N
     for col in cols:
         table.add_column(col, no_wrap=True, justify="left" if col in ("format", "units") else "right")
     for r, row in zip(results, rows):
-        table.add_row(Text(middle_ellipsis(shown_path(r["path"], base), width)), *row)
+        table.add_row(Text(middle_ellipsis(printable(shown_path(r["path"], base)), width)), *row)
     console.print(table)
 
 
 def _title(base: str | None, width: int) -> Text | None:
     """The folder the paths are under; none when it is the working folder."""
     shown = shown_path(base, None) if base else "."
-    return None if shown == "." else Text(middle_ellipsis(shown + os.sep, width))
+    return None if shown == "." else Text(middle_ellipsis(printable(shown) + os.sep, width))
 
 
 def _cells(r: dict, cols: list[str]) -> list[Text]:
@@ -101,4 +105,5 @@ def _cells(r: dict, cols: list[str]) -> list[Text]:
     count = Text(str(r["joints"])) if r["kind"] == "skeleton" else Text(f"{r['markers']} mk", style="dim")
     cells = [Text(r["format"]), Text(str(r["frames"])), Text(f"{r['fps']:g}"),
              Text(f"{r['duration_s']:.2f}"), count, Text(r["units"])]
-    return cells + ([Text(f"{r['height']:.3g}")] if "height" in cols else [])
+    height = r.get("height")
+    return cells + [Text(f"{height:.3g}" if isinstance(height, (int, float)) else "")]

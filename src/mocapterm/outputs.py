@@ -67,7 +67,7 @@ def check_output(target: str | os.PathLike, inputs: Iterable[str | os.PathLike] 
     if existing is not None:
         _refuse_non_regular(path, existing)
         _refuse_an_input(path, existing, inputs)
-    _require_folder(real.parent if str(real.parent) else Path("."))
+    _require_folder(path, real.parent if str(real.parent) else Path("."))
     return real
 
 
@@ -212,13 +212,14 @@ def _refuse_an_input(shown: Path, st: os.stat_result, inputs) -> None:
                              "write the output to another name")
 
 
-def _require_folder(folder: Path) -> None:
+def _require_folder(shown: Path, folder: Path) -> None:
     if folder.is_dir():
         return
     blocker = _file_in_the_way(folder)
     if blocker is not None:
-        raise UsageError(f"{printable(blocker)} is a file, not a folder")
-    raise UsageError(f"the folder {printable(folder)} does not exist (create it first)")
+        raise UsageError(f"{printable(shown)}: {printable(blocker)} is a file, not a folder")
+    raise UsageError(f"{printable(shown)}: the folder {printable(folder)} does not exist "
+                     "(create it first)")
 
 
 def _file_in_the_way(path: Path) -> Path | None:

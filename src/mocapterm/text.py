@@ -47,13 +47,14 @@ def _escape(ch: str) -> str:
 
 
 def output_console(stderr: bool = False):
-    """A rich Console for a command's output: the terminal's width in a terminal; when the
-    stream is a file or a pipe, wide enough that no value is cut or folded."""
+    """A rich Console for a command's output: the terminal's width in a terminal (or the
+    width $COLUMNS asks for); when the stream is a file or a pipe, wide enough that no value
+    is cut or folded (a script reads whole paths and numbers)."""
     from rich.console import Console
     stream = sys.stderr if stderr else sys.stdout
-    if _is_terminal(stream):
+    if _is_terminal(stream) or os.environ.get("COLUMNS", "").strip().isdigit():
         return Console(stderr=stderr)
-    return Console(stderr=stderr, width=PIPE_WIDTH, soft_wrap=False)
+    return Console(stderr=stderr, width=PIPE_WIDTH)
 
 
 def _is_terminal(stream) -> bool:

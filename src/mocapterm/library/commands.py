@@ -73,7 +73,19 @@ class _progress:
             self.bar.stop()
 
 
-@click.command(context_settings={"ignore_unknown_options": True, "help_option_names": ["--help"]})
+class _QueryCommand(click.Command):
+    """A command whose arguments may start with a dash (``-tag:draft``): unknown options are
+    query words, and ``-h`` alone is help, while ``-has:error`` stays a negated filter
+    (click would read it as -h -a -s...)."""
+
+    def parse_args(self, ctx, args):
+        end = args.index("--") if "--" in args else len(args)
+        args = ["--help" if a == "-h" else a for a in args[:end]] + list(args[end:])
+        return super().parse_args(ctx, args)
+
+
+@click.command(cls=_QueryCommand,
+               context_settings={"ignore_unknown_options": True, "help_option_names": ["--help"]})
 @click.argument("query", nargs=-1)
 @_CATALOG_OPTION
 @click.option("--archive", type=click.Path(exists=True, file_okay=False, path_type=Path),
@@ -104,8 +116,10 @@ def search(query, catalog, archive, limit, as_json):
 
 
 def _print_clips(clips):
-    from rich.console import Console
+    """The clips as a table (names escaped, never markup; piped, paths are whole)."""
     from rich.table import Table
+    from rich.text import Text
+    from ..text import output_console, printable
     from .columns import format_duration, format_size
     table = Table(show_edge=False, header_style="bold")
     for col, just in (("path", "left"), ("format", "left"), ("frames", "right"), ("fps", "right"),
@@ -113,10 +127,10 @@ def _print_clips(clips):
         table.add_column(col, justify=just)
     for c in clips:
         count = c.joints if c.kind == "skeleton" else c.markers
-        table.add_row(c.path, "[red]error[/red]" if c.error else (c.format or ""), _text(c.frames),
-                      "" if c.fps is None else f"{c.fps:g}", format_duration(c.duration),
-                      _text(count), format_size(c.size), " ".join(c.tags))
-    console = Console()
+        table.add_row(Text(printable(c.path)), Text("error", style="red") if c.error else Text(c.format or ""),
+                      _text(c.frames), "" if c.fps is None else f"{c.fps:g}", format_duration(c.duration),
+                      _text(count), format_size(c.size), Text(printable(" ".join(c.tags))))
+    console = output_console()
     console.print(table)
     console.print(f"{len(clips)} clips", style="dim", highlight=False)
 
@@ -156,8 +170,9 @@ def tag(paths, add, remove, catalog, as_json):
     if as_json:
         click.echo(json.dumps(result, indent=2))
         return
+    from ..text import printable
     for rel, tags in result.items():
-        click.echo(f"{rel}: {' '.join(tags)}")
+        click.echo(printable(f"{rel}: {' '.join(tags)}"))
 
 
 @click.command()
@@ -165,8 +180,12 @@ def tag(paths, add, remove, catalog, as_json):
 @click.argument("text", required=False)
 @click.option("--clear", is_flag=True, help="Remove the note.")
 @_CATALOG_OPTION
-def note(path, text, clear, catalog):
-    """Set the note of a catalogued clip to TEXT; without TEXT, print it."""
+@click.option("--json", "as_json", is_flag=True, help="Print the clip's note as a JSON object.")
+def note(path, text, clear, catalog, as_json):
+    """Set the note of a catalogued clip to TEXT; without TEXT, print it.
+
+    JSON keys: path (the catalogue's key), note (after the change).
+    """
     from ..errors import UsageError
     from .catalog import open_catalog
     if clear and text is not None:   # which one was meant cannot be guessed
@@ -175,10 +194,11 @@ def note(path, text, clear, catalog):
         rel = cat.relative(path)
         if clear or text is not None:
             cat.set_note(rel, "" if clear else text)
-        else:
-            clip = cat.require(rel)
-            if clip.note:
-                click.echo(clip.note)
+        note_text = cat.require(rel).note or ""
+    if as_json:
+        click.echo(json.dumps({"path": rel, "note": note_text}, indent=2))
+    elif not (clear or text is not None) and note_text:
+        click.echo(note_text)
 
 
 @hookimpl

@@ -17,6 +17,7 @@ from textual.widgets import (Checkbox, DataTable, Footer, Input, Label, Progress
                              RadioSet, SelectionList, Static)
 
 from ...errors import MocaptermError, UsageError
+from ...text import printable
 from ..export import cannot_write, export_report
 from ..integrations import (Missing, codecs, field, report_exporters, report_jobs, report_runner,
                             roundtrip, write_container)
@@ -330,12 +331,12 @@ class CompressionScreen(Screen):
                     raise UsageError(str(writers))
                 path = export_report(self.report_rows, target, writers, self._inputs())
             except MocaptermError as exc:
-                self.notify(str(exc), severity="error")
+                self.notify(printable(str(exc)), severity="error")
                 return
             except OSError as exc:
                 self.notify(cannot_write(target, exc), severity="error")
                 return
-            self.notify(f"wrote {path}")
+            self.notify(f"wrote {printable(path)}")
 
         self.app.push_screen(PromptDialog("Export the report to (.md, .csv or .json)",
                                           "compression-report.md"), done)

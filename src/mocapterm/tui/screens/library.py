@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import threading
 
+from rich.text import Text
 from textual import on, work
 from textual.binding import Binding
 from textual.containers import Horizontal, Vertical
@@ -14,6 +15,7 @@ from textual.timer import Timer
 from textual.widgets import Footer, Input, ProgressBar, Static, TabbedContent, TabPane
 
 from ...errors import MocaptermError
+from ...text import printable
 from ..widgets.clip_detail import ClipDetail
 from ..widgets.clip_table import ClipTable
 from ..widgets.preview_pane import PreviewPane
@@ -72,7 +74,8 @@ class LibraryScreen(Screen):
 
     def on_mount(self) -> None:
         self.query_one("#scan-bar").display = False
-        self.query_one("#title", Static).update(f"mocapterm · {self.session.root.name}")
+        # Text, not markup: a folder named "[red]x" is shown as it is
+        self.query_one("#title", Static).update(Text(f"mocapterm · {printable(self.session.root.name)}"))
         self._first_page()
         self.query_one(ClipTable).focus()
         if self.app.scan_on_start:
@@ -249,11 +252,11 @@ class LibraryScreen(Screen):
             try:
                 self.session.set_tags(clip, text.replace(",", " ").split())
             except MocaptermError as exc:
-                self.notify(str(exc), severity="error")
+                self.notify(printable(str(exc)), severity="error")
                 return
             self.reload(keep=clip.id)
 
-        self.app.push_screen(PromptDialog(f"Tags of {clip.name} (space-separated)",
+        self.app.push_screen(PromptDialog(f"Tags of {printable(clip.name)} (space-separated)",
                                           " ".join(clip.tags)), done)
 
     def action_edit_note(self) -> None:
@@ -266,7 +269,7 @@ class LibraryScreen(Screen):
                 self.session.set_note(clip, text)
                 self.reload(keep=clip.id)
 
-        self.app.push_screen(PromptDialog(f"Note on {clip.name}", clip.note, multiline=True), done)
+        self.app.push_screen(PromptDialog(f"Note on {printable(clip.name)}", clip.note, multiline=True), done)
 
     def action_next_tab(self) -> None:
         """Details -> Skeleton -> Preview -> Details (showing the side pane if hidden)."""

@@ -10,6 +10,7 @@ from textual.screen import Screen
 from textual.widgets import DataTable, Footer, Input, Label, Select, Static
 
 from ...errors import MocaptermError, UsageError
+from ...text import printable
 from ..export import cannot_write
 from ..integrations import Missing, field, synthesizer_names, transition_functions
 from ..widgets.preview_pane import PreviewPane
@@ -110,7 +111,7 @@ class TransitionScreen(Screen):
         pool = chosen or self.session.clips("kind:skeleton -has:error")[:MAX_OPTIONS]
         self._clips.update({c.id: c for c in pool})
         select = self.query_one("#clip-a", Select)
-        select.set_options([(c.path, c.id) for c in pool])
+        select.set_options([(printable(c.path), c.id) for c in pool])
         if pool:
             select.value = pool[0].id
         self._state()
@@ -124,7 +125,7 @@ class TransitionScreen(Screen):
             return
         partners = self.session.same_skeleton(clip)[:MAX_OPTIONS]
         self._clips.update({c.id: c for c in partners})
-        select_b.set_options([(c.path, c.id) for c in partners])
+        select_b.set_options([(printable(c.path), c.id) for c in partners])
         others = [c for c in partners if c.id != clip.id]
         if partners:
             select_b.value = (others or partners)[0].id
@@ -148,7 +149,7 @@ class TransitionScreen(Screen):
         except ValueError:
             self._state("candidates must be a whole number and the window a number of seconds")
             return
-        self._state(f"searching {a.name} → {b.name}…")
+        self._state(f"searching {printable(a.name)} → {printable(b.name)}…")
         self._find(a, b, count, window)
 
     @work(thread=True, exclusive=True, group="transition", exit_on_error=False)
@@ -171,7 +172,7 @@ class TransitionScreen(Screen):
             cost = row["cost"]
             table.add_row(str(i), str(row["frame_a"]), str(row["frame_b"]), str(row["window"] or ""),
                           f"{cost:.4g}" if isinstance(cost, (int, float)) else str(cost))
-        self._state(f"{len(found)} candidates for {a.name} → {b.name} · p previews, e saves")
+        self._state(f"{len(found)} candidates for {printable(a.name)} → {printable(b.name)} · p previews, e saves")
         if found:
             table.focus()
 
@@ -225,11 +226,11 @@ class TransitionScreen(Screen):
                 io.save(self.result, target, inputs=[self.session.file(a), self.session.file(b),
                                                      self.session.catalog_path])
             except (MocaptermError, UsageError) as exc:
-                self.notify(str(exc), severity="error")
+                self.notify(printable(str(exc)), severity="error")
                 return
             except OSError as exc:
                 self.notify(cannot_write(target, exc), severity="error")
                 return
-            self.notify(f"wrote {target}; u in the library adds it to the catalogue")
+            self.notify(f"wrote {printable(target)}; u in the library adds it to the catalogue")
 
         self.app.push_screen(PromptDialog("Save the transition as", f"{a.name}_to_{b.name}.bvh"), done)

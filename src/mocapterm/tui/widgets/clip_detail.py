@@ -11,6 +11,7 @@ from textual.widgets import Static
 
 from ...library.catalog import Clip
 from ...library.columns import format_duration, format_ratio, format_size
+from ...text import printable
 
 
 def metadata_table(clip: Clip) -> Table:
@@ -19,7 +20,7 @@ def metadata_table(clip: Clip) -> Table:
     table.add_column(overflow="fold")
     count = ("joints", clip.joints) if clip.kind == "skeleton" else ("markers", clip.markers)
     rows = [
-        ("path", clip.path), ("format", clip.format or "?"), ("kind", clip.kind or "?"),
+        ("path", printable(clip.path)), ("format", clip.format or "?"), ("kind", clip.kind or "?"),
         ("frames", clip.frames), ("fps", None if clip.fps is None else f"{clip.fps:g}"),
         ("duration", format_duration(clip.duration)), count, ("channels", clip.channels),
         ("units", clip.units), ("height", None if clip.height is None else f"{clip.height:.3g} {clip.units}"),

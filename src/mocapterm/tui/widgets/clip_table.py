@@ -22,6 +22,7 @@ from textual.strip import Strip
 
 from ...library.catalog import Clip
 from ...library.columns import format_duration, format_ratio, format_size
+from ...text import printable
 
 
 def _count(c: Clip):
@@ -45,7 +46,7 @@ def _num(value) -> tuple[bool, Any]:
 
 
 COLUMNS = (
-    Column("name", "name", 0, False, lambda c: c.name, lambda c: (False, c.name.lower()), 0, 12),
+    Column("name", "name", 0, False, lambda c: printable(c.name), lambda c: (False, c.name.lower()), 0, 12),
     Column("format", "fmt", 5, False, lambda c: "ERR" if c.error else (c.format or ""),
            lambda c: (False, (c.error is None, c.format or "")), 1),
     Column("duration", "dur", 8, True, lambda c: format_duration(c.duration), lambda c: _num(c.duration), 0),
@@ -54,7 +55,7 @@ COLUMNS = (
            lambda c: _num(_count(c)), 2),
     Column("size", "size", 6, True, lambda c: format_size(c.size), lambda c: _num(c.size), 3),
     Column("ratio", "ratio", 6, True, lambda c: format_ratio(c.ratio), lambda c: _num(c.ratio), 4),
-    Column("tags", "tags", 0, False, lambda c: " ".join(c.tags), lambda c: (not c.tags, " ".join(c.tags)), 5, 6),
+    Column("tags", "tags", 0, False, lambda c: printable(" ".join(c.tags)), lambda c: (not c.tags, " ".join(c.tags)), 5, 6),
 )
 GAP = 1
 
