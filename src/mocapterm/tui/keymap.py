@@ -35,7 +35,19 @@ def key_map() -> list[tuple[str, list[tuple[str, str]]]]:
             else:
                 rows.append((_keys(b), b.tooltip or b.description or b.action))
         if rows:
-            out.append((where, rows))
+            out.append((where, _merge_same(rows)))
+    return out
+
+
+def _merge_same(rows: list[tuple[str, str]]) -> list[tuple[str, str]]:
+    """Neighbouring keys that do the same thing as one row ("w / s / a / d", "Orbit"), not
+    one identical row each."""
+    out: list[tuple[str, str]] = []
+    for keys, what in rows:
+        if out and out[-1][1] == what:
+            out[-1] = (f"{out[-1][0]} / {keys}", what)
+        else:
+            out.append((keys, what))
     return out
 
 

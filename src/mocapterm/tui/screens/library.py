@@ -30,7 +30,10 @@ FIRST_PAGE = 200        # clips shown at once on opening; the rest follow from a
 class LibraryScreen(Screen):
     BINDINGS = [
         Binding("slash", "focus_filter", "Filter", tooltip="Filter: text or search syntax"),
-        Binding("escape", "clear_filter", "Clear filter", show=False),
+        # esc leaves the player for the list (shown while the player has the keys), else
+        # clears the filter: the first binding whose check_action allows it runs.
+        Binding("escape", "back_to_list", "List", tooltip="Back to the clip list (from the player)"),
+        Binding("escape", "clear_filter", "Clear filter", show=False, tooltip="Clear the filter"),
         Binding("t", "edit_tags", "Tags", tooltip="Edit tags"),
         Binding("n", "edit_note", "Note", show=False, tooltip="Edit the note"),
         Binding("d", "toggle_side", "Side pane", show=False, tooltip="Show or hide the side pane"),
@@ -146,6 +149,19 @@ class LibraryScreen(Screen):
     def action_focus_filter(self) -> None:
         self.query_one("#filter", Input).focus()
 
+    def check_action(self, action: str, parameters: tuple) -> bool | None:
+        if action == "back_to_list":
+            return self._player_focused()
+        return True
+
+    def _player_focused(self) -> bool:
+        preview = self._optional(PreviewPane)
+        return preview is not None and preview.view is not None and self.focused is preview.view
+
+    def action_back_to_list(self) -> None:
+        """From the player back to the clip list, the filter kept."""
+        self.query_one(ClipTable).focus()
+
     def action_clear_filter(self) -> None:
         box = self.query_one("#filter", Input)
         if box.value:
@@ -230,9 +246,9 @@ class LibraryScreen(Screen):
     def on_descendant_focus(self) -> None:
         # The focused player's keys come first in the footer; Help and Quit then need the
         # room the palette hint takes at 80 columns (ctrl+p still opens the palette).
-        preview = self._optional(PreviewPane)
-        playing = preview is not None and preview.view is not None and self.focused is preview.view
+        playing = self._player_focused()
         self.query_one(Footer).show_command_palette = not playing
+        self.refresh_bindings()     # "esc List" shows only while the player has the keys
 
     def _optional(self, cls):
         """A pane's widget, or None while it is still being mounted (they mount lazily)."""
