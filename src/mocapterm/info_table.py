@@ -81,13 +81,15 @@ def print_info_table(results: list[dict], base: str | None, console: Console | N
     others = sum(max([len(c)] + [cell_len(row[i].plain) for row in rows]) for i, c in enumerate(cols))
     width = max(MIN_FILE_WIDTH, console.width - others - _GAP * len(cols))
     table = Table(box=box.SIMPLE_HEAD, show_edge=False, header_style="bold", pad_edge=False,
-                  padding=(0, 1, 0, 0), title=_title(base, console.width), title_justify="left",
-                  title_style="bold")
+                  padding=(0, 1, 0, 0))
     table.add_column("file", no_wrap=True, overflow="ellipsis", max_width=width)
     for col in cols:
         table.add_column(col, no_wrap=True, justify="left" if col in ("format", "units") else "right")
     for r, row in zip(results, rows):
         table.add_row(Text(middle_ellipsis(printable(shown_path(r["path"], base)), width)), *row)
+    title = _title(base, console.width)
+    if title is not None:   # a line of its own: a table's title would fold at the table's width
+        console.print(title, style="bold", no_wrap=True, overflow="crop")
     console.print(table)
 
 
