@@ -240,8 +240,7 @@ class CompressionScreen(Screen):
             source = Path(data["clip"])
             target = source.with_name(f"{source.stem}.{data['codec']}.mcz")
             try:
-                write_container(target, io.load(source), data["codec"], params.get(data["codec"], {}),
-                                inputs=[source, self.session.catalog_path])
+                write_container(target, io.load(source), data["codec"], params.get(data["codec"], {}))
             except MocaptermError as exc:
                 return f"{written} .mcz files written, then {exc}"
             except OSError as exc:

@@ -150,8 +150,12 @@ class LibraryScreen(Screen):
         self.query_one("#filter", Input).focus()
 
     def check_action(self, action: str, parameters: tuple) -> bool | None:
+        # While the player has the keys, "esc List" takes the footer room of "/ Filter" (at
+        # 80 columns Help and Quit must stay): esc first, then / filters.
         if action == "back_to_list":
             return self._player_focused()
+        if action == "focus_filter":
+            return not self._player_focused()
         return True
 
     def _player_focused(self) -> bool:
