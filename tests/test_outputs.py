@@ -300,12 +300,28 @@ def test_a_signal_during_a_write_leaves_nothing(tmp_path, signame, status, word)
     assert list(out.parent.iterdir()) == []
 
 
+def test_finding_stale_temporaries_costs_one_look_whatever_the_folder_holds(tmp_path, monkeypatch):
+    """A batch writes thousands of files into one folder: no write lists that folder."""
+    for i in range(200):
+        (tmp_path / f"f{i}.mcz").write_bytes(b"")
+    looked = []
+    real_scandir = os.scandir
+    def scandir(p="."):
+        looked.append(p if isinstance(p, int) else Path(p))   # shutil.rmtree passes descriptors
+        return real_scandir(p)
+    monkeypatch.setattr(os, "scandir", scandir)
+    for i in range(20):
+        with outputs().atomic_write(tmp_path / f"out{i}.bvh") as tmp:
+            tmp.write_text("x")
+    assert tmp_path not in looked
+
+
 def test_temporaries_are_named_for_their_target(tmp_path):
     target = tmp_path / "x.bvh"
     with outputs().atomic_write(target) as tmp:
         folder = tmp.parent
-        assert tmp.name == "x.bvh" and folder.parent == tmp_path
-        assert folder.name.startswith(f".x.bvh{outputs().TEMP_MARK}{os.getpid()}-")
+        assert tmp.name == "x.bvh" and folder.parent == tmp_path / ".x.bvh.mocapterm-tmp"
+        assert folder.name.startswith(f"{os.getpid()}-")
         tmp.write_text("x")
     assert target.read_text() == "x" and hidden(tmp_path) == []
 
@@ -318,22 +334,24 @@ def _dead_pid() -> int:
 
 def test_stale_temporaries_of_a_target_are_cleaned_on_its_next_write(tmp_path, walk):
     target = tmp_path / "x.bvh"
-    prefix = outputs().temp_prefix(target)
+    root = outputs().temp_folder(target)
     sleeper = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
     try:
-        dead = tmp_path / f"{prefix}{_dead_pid()}-0a1b2c3d"           # SIGKILLed writer
-        old = tmp_path / f"{prefix}{sleeper.pid}-00000000"          # a reused pid, hours old
-        live = tmp_path / f"{prefix}{sleeper.pid}-11111111"         # a write in progress
-        other = tmp_path / f"{outputs().temp_prefix(tmp_path / 'y.bvh')}{_dead_pid()}-22222222"
+        dead = root / f"{_dead_pid()}-0a1b2c3d"           # a SIGKILLed writer's
+        old = root / f"{sleeper.pid}-00000000"          # a reused pid, hours old
+        live = root / f"{sleeper.pid}-11111111"         # a write in progress
+        other = outputs().temp_folder(tmp_path / "y.bvh") / f"{_dead_pid()}-22222222"
         for folder in (dead, old, live, other):
-            folder.mkdir()
+            folder.mkdir(parents=True)
             (folder / "x.bvh").write_bytes(b"\0" * 1000)
         hours_ago = time.time() - outputs().STALE_AFTER_S - 60
         os.utime(old, (hours_ago, hours_ago))
         res = run("convert", walk, target)
         assert res.exit_code == 0, res.output
-        assert hidden(tmp_path) == sorted([live.name, other.name])  # another target's: its own write cleans it
+        assert sorted(p.name for p in root.iterdir()) == [live.name]
+        assert other.is_dir()                           # another target's: its own write cleans it
         assert outputs().remove_stale_temporaries(tmp_path / "y.bvh") == [other]
+        assert hidden(tmp_path) == [root.name]          # the empty folder of y's removed
     finally:
         sleeper.kill()
         sleeper.wait()
@@ -346,6 +364,6 @@ def test_a_killed_write_is_cleaned_by_the_next_one(tmp_path):
     proc = subprocess.run([sys.executable, "-c", script, "SIGKILL", str(WALK), str(out)],
                           capture_output=True, timeout=60)
     assert proc.returncode == -signal.SIGKILL
-    assert len(hidden(tmp_path)) == 1
+    assert hidden(tmp_path) == [".x.bvh.mocapterm-tmp"]
     assert run("convert", WALK, out).exit_code == 0
     assert hidden(tmp_path) == [] and out.is_file()

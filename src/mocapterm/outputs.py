@@ -12,11 +12,13 @@ Every command that writes goes through this module, directly or through
   a request); a batch's output folder is created with its parents (``prepare_batch_folder``).
 - ``-`` is standard output: the whole file is written to a temporary file first, then copied
   out, so a failed write prints nothing.
-- The temporary output is a hidden folder beside the target named
-  ``.NAME.mocapterm-tmp-PID-RANDOM`` holding a file of the target's own name (writers such
-  as TRC's record it). It is removed when the write fails or is interrupted (SIGINT, or
-  SIGTERM with ``mocapterm.signals``); one left by a killed process is removed by the next
-  write of the same target once its process is gone or it is older than ``STALE_AFTER_S``.
+- The temporary output is ``.NAME.mocapterm-tmp/PID-RANDOM/NAME`` beside the target: a
+  hidden folder of the target's temporaries, one folder a write, and a file of the target's
+  own name (writers such as TRC's record it). It is removed when the write fails or is
+  interrupted (SIGINT, or SIGTERM with ``mocapterm.signals``); one left by a killed process
+  is removed by the next write of the same target once its process is gone or it is older
+  than ``STALE_AFTER_S``. Finding them costs one look into that hidden folder, whatever
+  else the target's folder holds.
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ from .errors import UsageError
 from .text import printable
 
 STDOUT = "-"
-TEMP_MARK = ".mocapterm-tmp-"
+TEMP_MARK = ".mocapterm-tmp"
 STALE_AFTER_S = 6 * 3600.0
 # A hidden temporary's name must fit the 255 bytes most file systems allow.
 _MAX_NAME_IN_TEMP = 180
@@ -136,11 +138,13 @@ def atomic_write(target: str | os.PathLike, inputs: Iterable[str | os.PathLike] 
         os.replace(tmp, real)
     finally:
         shutil.rmtree(folder, ignore_errors=True)
+        _remove_if_empty(folder.parent)
 
 
-def temp_prefix(target: Path) -> str:
-    """The start of the names of ``target``'s hidden temporaries (beside it)."""
-    return f".{target.name[:_MAX_NAME_IN_TEMP]}{TEMP_MARK}"
+def temp_folder(target: Path) -> Path:
+    """The hidden folder beside ``target`` that holds its temporaries, one folder a write
+    named PID-RANDOM."""
+    return target.parent / f".{target.name[:_MAX_NAME_IN_TEMP]}{TEMP_MARK}"
 
 
 def remove_stale_temporaries(target: Path, *, now: float | None = None) -> list[Path]:
@@ -150,18 +154,18 @@ def remove_stale_temporaries(target: Path, *, now: float | None = None) -> list[
     older than STALE_AFTER_S (a process id may have been reused). Temporaries of a running
     write are kept.
     """
-    folder = target.parent if str(target.parent) else Path(".")
-    prefix = temp_prefix(target)
+    root = temp_folder(target)
     now = time.time() if now is None else now
     removed = []
     try:
-        entries = [e for e in os.scandir(folder) if e.name.startswith(prefix)]
-    except OSError:
+        entries = list(os.scandir(root))
+    except OSError:   # none (the usual case), or not a folder
         return removed
     for entry in entries:
-        if _is_stale(entry, prefix, now):
+        if _is_stale(entry, now):
             shutil.rmtree(entry.path, ignore_errors=True)
             removed.append(Path(entry.path))
+    _remove_if_empty(root)
     return removed
 
 
@@ -233,22 +237,30 @@ def _file_in_the_way(path: Path) -> Path | None:
 # --- temporaries ---------------------------------------------------------------------------------
 
 def _make_temp_folder(target: Path) -> Path:
-    prefix = temp_prefix(target)
+    root = temp_folder(target)
     for _ in range(100):
-        folder = target.parent / f"{prefix}{os.getpid()}-{secrets.token_hex(4)}"
+        folder = root / f"{os.getpid()}-{secrets.token_hex(4)}"
         try:
+            os.makedirs(root, 0o700, exist_ok=True)
             os.mkdir(folder, 0o700)
             return folder
-        except FileExistsError:
-            continue
+        except (FileExistsError, FileNotFoundError):
+            continue   # a name taken, or another write removed the empty root just then
         except OSError as exc:   # a read-only or special folder
             raise UsageError(f"{printable(target)}: cannot write here "
                              f"({exc.strerror or exc})") from None
     raise UsageError(f"{printable(target)}: cannot make a temporary file beside it")
 
 
-def _is_stale(entry: os.DirEntry, prefix: str, now: float) -> bool:
-    pid_text = entry.name[len(prefix):].partition("-")[0]
+def _remove_if_empty(folder: Path) -> None:
+    try:
+        os.rmdir(folder)
+    except OSError:
+        pass   # another write's folder is in it, or it is gone already
+
+
+def _is_stale(entry: os.DirEntry, now: float) -> bool:
+    pid_text = entry.name.partition("-")[0]
     if not pid_text.isdigit():
         return False   # not one of ours
     try:
