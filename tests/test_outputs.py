@@ -367,3 +367,18 @@ def test_a_killed_write_is_cleaned_by_the_next_one(tmp_path):
     assert hidden(tmp_path) == [".x.bvh.mocapterm-tmp"]
     assert run("convert", WALK, out).exit_code == 0
     assert hidden(tmp_path) == [] and out.is_file()
+
+
+def test_tui_exports_follow_the_same_rules(tmp_path):
+    from mocapterm.tui.export import export_report
+    writers = {".json": lambda rows: "[]\n"}
+    report = tmp_path / "report.json"
+    report.write_text("{}")                                    # say, an input of the report
+    with pytest.raises(UsageError, match="same file as the input"):
+        export_report([], report, writers, inputs=[report])
+    os.mkfifo(tmp_path / "pipe.json")
+    with pytest.raises(UsageError, match="FIFO"):
+        export_report([], tmp_path / "pipe.json", writers)
+    with pytest.raises(UsageError, match="does not exist"):
+        export_report([], tmp_path / "missing" / "r.json", writers)
+    assert export_report([], tmp_path / "r.json", writers).read_text() == "[]\n"

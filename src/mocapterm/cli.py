@@ -28,7 +28,6 @@ class UserError(click.ClickException):
     (control characters of the names in it escaped, so the line stays one line)."""
 
     def show(self, file=None):
-        from .text import printable
         click.echo(f"error: {printable(self.message)}", err=True)
 
 
@@ -73,7 +72,6 @@ class MocaptermGroup(click.Group):
         else a pointer to the list; a word that looks like a path goes to the default
         command, which says the file is missing."""
         import difflib
-        from .text import printable
         if os.path.lexists(word):
             return
         near = difflib.get_close_matches(word, sorted(self.commands), n=3, cutoff=0.6)
@@ -127,7 +125,6 @@ def _silence_stdout() -> None:
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None):
-    from .text import printable
     if issubclass(category, MocaptermWarning):
         click.echo(f"warning: {printable(str(message))}", err=True)
     else:
