@@ -1,5 +1,5 @@
-"""After enter the player has the keys; the footer says esc gives them back to the list, and
-the help screen lists each key once."""
+"""After enter the player has the keys; the footer says esc gives them back to the list, the
+help screen lists each key once, and a save never writes over a clip."""
 
 from __future__ import annotations
 
@@ -89,3 +89,26 @@ def test_the_help_lists_each_key_once():
     for _, group in key_map():
         whats = [what for _, what in group]
         assert len(whats) == len(set(whats)), whats
+
+
+@pytest.mark.asyncio
+async def test_the_transition_save_never_writes_over_a_clip(archive, monkeypatch):
+    from mocapterm.tui.screens import transition
+    from .test_tui_screens import answer, fake_find, fake_make
+    monkeypatch.setattr(transition, "transition_functions", lambda: (fake_find, fake_make))
+    app = MocaptermApp(archive, scan_on_start=False)
+    async with app.run_test(size=(120, 40)) as pilot:
+        await pilot.press("3")
+        await pilot.pause(0.1)
+        screen = app.screen
+        clip_a = screen._clips[screen.query_one("#clip-a").value]
+        source = app.session.file(clip_a)
+        before = source.read_bytes()
+        await pilot.press("g")
+        await settle(app, pilot, 0.3)
+        await pilot.press("p")
+        await settle(app, pilot, 0.3)
+        await answer(app, pilot, "e", clip_a.path)
+        await pilot.pause(0.2)
+        assert source.read_bytes() == before
+        assert any("same file as the input" in str(n.message) for n in app._notifications)
