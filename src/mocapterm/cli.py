@@ -306,18 +306,19 @@ def _print_plugins(report):
     table = Table(show_edge=False, header_style="bold")
     for col in ("plugin", "source", "hooks", "registers"):
         table.add_column(col, overflow="fold")
-    for p in report["plugins"]:
+    from rich.text import Text
+    for p in report["plugins"]:   # Text, never markup: the names and errors are the plugins'
         source = "built-in" if p["builtin"] else f"{p['distribution'] or '?'} {p['version'] or ''}".strip()
         regs = "; ".join(f"{k}: {', '.join(v)}" for k, v in p["registers"].items() if v)
-        table.add_row(p["name"], source, ", ".join(p["hooks"]), regs)
+        table.add_row(*(Text(printable(cell)) for cell in (p["name"], source, ", ".join(p["hooks"]), regs)))
     console.print(table)
     for f in report["failures"]:
-        console.print(f"[red]failed[/red] {f['plugin']} ({f['stage']}): {f['error']}", highlight=False)
+        console.print(Text.assemble(("failed", "red"), printable(f" {f['plugin']} ({f['stage']}): {f['error']}")))
     for kind, clashes in report["clashes"].items():
         for name, who in clashes.items():
-            console.print(f"[yellow]clash[/yellow] {kind[:-1]} {name!r}: {' > '.join(who)} "
-                          "(the first wins; pick another with its plugin:name, or rank plugins "
-                          "with MOCAPTERM_PREFER)", highlight=False)
+            console.print(Text.assemble(("clash", "yellow"), printable(
+                f" {kind[:-1]} {name!r}: {' > '.join(who)} (the first wins; pick another with its "
+                "plugin:name, or rank plugins with MOCAPTERM_PREFER)")))
 
 
 def _register_plugin_commands():

@@ -73,7 +73,10 @@ def _progress(label: str, enabled: bool = True):
 
 def _seam_table(title: str, rows: list[dict]):
     from rich.table import Table
-    table = Table(title=title, show_edge=False, header_style="bold")
+    from rich.text import Text
+    from ..text import printable
+    # Text, not markup, and escaped: the title holds file names
+    table = Table(title=Text(printable(title)), show_edge=False, header_style="bold")
     for col in ("seam", "method", "window", "jerk ratio", "skating cm/s (source)", "pose jump cm (source p99)"):
         table.add_column(col, justify="left" if col in ("seam", "method") else "right")
     for r in rows:
