@@ -21,8 +21,8 @@ def test_compress_decompress_to_bvh_and_acl(corpus, tmp_path):
     src = corpus / "acl" / "102_09.acl.sjson"
     r = run("compress", src, "-o", tmp_path / "c.mcz", "--max-error", "0.1mm", "--json")
     assert r.exit_code == 0, r.output
-    out = [json.loads(line) for line in r.stdout.splitlines()]    # one object a file
-    assert out[0]["codec"] == "vbr" and out[0]["ratio_acl"] > 5
+    out = json.loads(r.stdout)                  # one file: one object
+    assert out["codec"] == "vbr" and out["ratio_acl"] > 5
     r = run("decompress", tmp_path / "c.mcz", "-o", tmp_path / "back.acl.sjson")
     assert r.exit_code == 0, r.output
     back, orig = mocapterm.load(tmp_path / "back.acl.sjson"), mocapterm.load(src)

@@ -18,29 +18,48 @@ import click
 from . import __version__
 from .cli_batch import batch_options, show_batch
 from .cli_read_options import read_option_flags
-from .errors import MocaptermError, MocaptermWarning
+from .errors import MocaptermError, MocaptermWarning, UsageError
+from .text import printable
 
 DEFAULT_COMMANDS = ("open", "info")   # `mocapterm PATH` runs the first that is installed
 
 
 class UserError(click.ClickException):
-    """A MocaptermError on its way to the terminal: one line on stderr, exit status 1."""
+    """A MocaptermError on its way to the terminal: one line on stderr, exit status 1
+    (control characters of the names in it escaped, so the line stays one line)."""
 
     def show(self, file=None):
-        click.echo(f"error: {self.message}", err=True)
+        click.echo(f"error: {printable(self.message)}", err=True)
+
+
+class UnknownCommand(UserError):
+    """A first argument that is neither a command nor an existing path (exit status 2,
+    click's for usage errors)."""
+
+    exit_code = 2
 
 
 def _interactive() -> bool:
     return sys.stdin.isatty() and sys.stdout.isatty()
 
 
+def _lift_debug(args: list[str]) -> list[str]:
+    """``--debug`` anywhere before ``--`` moved to the front, where the group reads it."""
+    end = args.index("--") if "--" in args else len(args)
+    if "--debug" not in args[:end]:
+        return args
+    return ["--debug"] + [a for a in args[:end] if a != "--debug"] + args[end:]
+
+
 class MocaptermGroup(click.Group):
-    """Routes ``mocapterm PATH...`` to the default command and turns project errors into
-    one-line messages."""
+    """Routes ``mocapterm PATH...`` to the default command, says so when a first word is
+    neither a command nor a path, and turns project errors into one-line messages."""
 
     def parse_args(self, ctx, args):
+        args = _lift_debug(list(args))
         first = next((a for a in args if not a.startswith("-")), None)
         if first is not None and first not in self.commands:
+            self._refuse_unknown_command(first)
             default = self.default_command(args)
             if default:
                 i = args.index(first)
@@ -48,6 +67,21 @@ class MocaptermGroup(click.Group):
         elif first is None and "--help" not in args and "--version" not in args and self.default_command() == "open":
             args = list(args) + ["open"]
         return super().parse_args(ctx, args)
+
+    def _refuse_unknown_command(self, word: str) -> None:
+        """A word that is no path: the nearest command names when one is close (a typo),
+        else a pointer to the list; a word that looks like a path goes to the default
+        command, which says the file is missing."""
+        import difflib
+        if os.path.lexists(word):
+            return
+        near = difflib.get_close_matches(word, sorted(self.commands), n=3, cutoff=0.6)
+        if near:
+            raise UnknownCommand(f"no such command {printable(word)!r}; did you mean "
+                                 f"{' or '.join(repr(n) for n in near)}?")
+        if os.sep not in word and "." not in word:
+            raise UnknownCommand(f"no such command or file {printable(word)!r} "
+                                 "(mocapterm --help lists the commands)")
 
     def default_command(self, args=()) -> str | None:
         """`open` for at most one folder in a terminal; else `info` (files, several paths,
@@ -57,6 +91,7 @@ class MocaptermGroup(click.Group):
         return next((c for c in DEFAULT_COMMANDS if c in self.commands and (browse or c != "open")), None)
 
     def invoke(self, ctx):
+        from . import signals
         try:
             return super().invoke(ctx)
         except MocaptermError as exc:
@@ -65,14 +100,14 @@ class MocaptermGroup(click.Group):
             raise UserError(str(exc)) from exc
         except (click.ClickException, click.exceptions.Exit, click.exceptions.Abort, SystemExit):
             raise
-        except BrokenPipeError:     # `mocapterm ... | head`: the reader has all it wanted
-            sys.stdout = open(os.devnull, "w")
-            sys.exit(1)
-        except KeyboardInterrupt:   # Ctrl-C: outputs are atomic, so nothing partial is left
+        except KeyboardInterrupt as exc:   # Ctrl-C or SIGTERM: outputs are atomic, nothing partial is left
             if ctx.meta.get("mocapterm.debug"):
                 raise
-            click.echo("error: interrupted", err=True)
-            sys.exit(130)
+            click.echo(f"error: {signals.describe(exc)}", err=True)
+            sys.exit(signals.exit_status(exc))
+        except BrokenPipeError:   # `mocapterm ... | head`: the reader has all it wanted
+            _silence_stdout()
+            sys.exit(141)
         except Exception as exc:  # a bug: still one line unless --debug
             if ctx.meta.get("mocapterm.debug"):
                 raise
@@ -80,11 +115,21 @@ class MocaptermGroup(click.Group):
                             "(run with --debug for the traceback)") from exc
 
 
+def _silence_stdout() -> None:
+    """Point standard output at the null device, so the interpreter's final flush of a
+    closed pipe raises nothing (Python's documented recipe for SIGPIPE)."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
 def _show_warning(message, category, filename, lineno, file=None, line=None):
     if issubclass(category, MocaptermWarning):
-        click.echo(f"warning: {message}", err=True)
+        click.echo(f"warning: {printable(str(message))}", err=True)
     else:
-        click.echo(f"warning: {category.__name__}: {message}", err=True)
+        click.echo(f"warning: {category.__name__}: {printable(str(message))}", err=True)
 
 
 @click.group(cls=MocaptermGroup, context_settings={"help_option_names": ["-h", "--help"]})
@@ -122,7 +167,6 @@ def info(paths, as_json, format_name, units, read_options, ctx, fail_fast):
     """
     from .core import units as _units
     from .services import files as file_service
-    from .errors import UsageError
     try:
         units = _units.canonical(units) if units else None
     except ValueError as exc:   # before any file: the option is wrong, not the files
@@ -145,7 +189,7 @@ def _print_info(paths, results):
     print_info_table(results, display_base(named, [r["path"] for r in results]))
     for r in results:   # one plain line each on stderr, never wrapped to the table's width
         if "error" in r:
-            click.echo(f"error: {r['error']}", err=True)
+            click.echo(f"error: {printable(r['error'])}", err=True)
 
 
 @cli.command()
@@ -159,26 +203,34 @@ def _print_info(paths, results):
 @click.option("--precision", type=click.IntRange(1, 12), default=None,
               help="Decimals of text formats (default: the format's own).")
 @click.option("--force", is_flag=True, help="Convert again even where an output is up to date.")
-@click.option("--json", "as_json", is_flag=True, help="One JSON object a file as each is done.")
+@click.option("--json", "as_json", is_flag=True,
+              help="Print what was written as JSON (a batch: one object a file as each is done).")
 @read_option_flags
 @batch_options
 def convert(paths, output, to_format, from_format, units, precision, force, as_json, read_options,
             ctx, fail_fast):
     """Convert SOURCE TARGET, or SOURCES... -o FOLDER --to FORMAT (skeleton -> skeleton,
     markers -> markers, skeleton -> markers as joint positions). Outputs are written
-    atomically; run again, a batch skips the outputs that are up to date with their
-    sources."""
-    from .errors import UsageError
+    atomically; TARGET - is standard output (with --to); an output may not be one of the
+    inputs (nor a link to one). Run again, a batch skips the outputs that are up to date
+    with their sources.
+
+    JSON keys: input, output, format, kind, frames (a batch adds path and status).
+    """
+    from .outputs import is_stdout
     from .services.files import ConvertRequest, convert as convert_files
     if output is None:
         if len(paths) != 2:
             raise UsageError("convert takes SOURCE TARGET, or SOURCES... -o OUTPUT")
         paths, output = paths[:1], paths[1]
         if output.is_dir() and not paths[0].is_dir():
-            raise UsageError(f"{output} is a folder: give the output file's name, or -o FOLDER --to FORMAT")
+            raise UsageError(f"{printable(output)} is a folder: give the output file's name, "
+                             "or -o FOLDER --to FORMAT")
+    if as_json and is_stdout(output):
+        raise UsageError("--json and TARGET - both print on standard output; choose one")
     missing = next((p for p in paths if not os.path.lexists(p)), None)
     if missing is not None:
-        raise UsageError(f"{missing} does not exist")
+        raise UsageError(f"{printable(missing)} does not exist")
     request = ConvertRequest(tuple(paths), output, to_format, from_format, units, precision,
                              read_options, force)
     batch = convert_files(ctx, request, fail_fast=fail_fast)
@@ -186,8 +238,8 @@ def convert(paths, output, to_format, from_format, units, precision, force, as_j
 
 
 def _converted(result) -> str:
-    return f"{result.output}: {result.message}" if result.status == "done" else \
-        f"{result.output}: {result.message} (skipped)"
+    note = "" if result.status == "done" else " (skipped)"
+    return f"{result.output}: {result.message}{note}"
 
 
 @cli.command()
@@ -212,9 +264,9 @@ def validate(paths, as_json, format_name, read_options, ctx, fail_fast):
         results.append(entry)
         if not as_json:
             if entry["error"]:
-                click.echo(entry["error"])
+                click.echo(printable(entry["error"]))
             for w in entry["warnings"]:
-                click.echo(f"{r.path}: warning: {_strip_path(w, r.path)}")
+                click.echo(f"{printable(r.path)}: warning: {printable(_strip_path(w, r.path))}")
     bad = batch.summary.failed
     if as_json:
         click.echo(json.dumps(results, indent=2))
@@ -253,24 +305,26 @@ def plugins(ctx, as_json):
 
 
 def _print_plugins(report):
-    from rich.console import Console
+    """The plugins table (piped, every name and list whole: no folding at 80 columns)."""
     from rich.table import Table
-    console = Console()
+    from .text import output_console
+    console = output_console()
     table = Table(show_edge=False, header_style="bold")
     for col in ("plugin", "source", "hooks", "registers"):
         table.add_column(col, overflow="fold")
-    for p in report["plugins"]:
+    from rich.text import Text
+    for p in report["plugins"]:   # Text, never markup: the names and errors are the plugins'
         source = "built-in" if p["builtin"] else f"{p['distribution'] or '?'} {p['version'] or ''}".strip()
         regs = "; ".join(f"{k}: {', '.join(v)}" for k, v in p["registers"].items() if v)
-        table.add_row(p["name"], source, ", ".join(p["hooks"]), regs)
+        table.add_row(*(Text(printable(cell)) for cell in (p["name"], source, ", ".join(p["hooks"]), regs)))
     console.print(table)
     for f in report["failures"]:
-        console.print(f"[red]failed[/red] {f['plugin']} ({f['stage']}): {f['error']}", highlight=False)
+        console.print(Text.assemble(("failed", "red"), printable(f" {f['plugin']} ({f['stage']}): {f['error']}")))
     for kind, clashes in report["clashes"].items():
         for name, who in clashes.items():
-            console.print(f"[yellow]clash[/yellow] {kind[:-1]} {name!r}: {' > '.join(who)} "
-                          "(the first wins; pick another with its plugin:name, or rank plugins "
-                          "with MOCAPTERM_PREFER)", highlight=False)
+            console.print(Text.assemble(("clash", "yellow"), printable(
+                f" {kind[:-1]} {name!r}: {' > '.join(who)} (the first wins; pick another with its "
+                "plugin:name, or rank plugins with MOCAPTERM_PREFER)")))
 
 
 def _register_plugin_commands():
@@ -283,6 +337,8 @@ _register_plugin_commands()
 
 def main(argv=None):
     """Console-script entry point."""
+    from .signals import terminate_on_sigterm
+    terminate_on_sigterm()   # SIGTERM unwinds like Ctrl-C: temporary outputs are removed
     if os.environ.get("MOCAPTERM_DEBUG"):
         argv = ["--debug"] + list(sys.argv[1:] if argv is None else argv)
     return cli.main(args=argv, prog_name="mocapterm")

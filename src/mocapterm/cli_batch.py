@@ -24,6 +24,7 @@ import click
 from .services.batch import Batch, FileResult
 from .services.context import RunnerSettings, active
 from .services.jobs import parse_bytes
+from .text import printable
 
 
 def batch_options(command):
@@ -90,8 +91,8 @@ def show_batch(batch: Batch, *, as_json: bool = False, label: str = "working",
 
 def _show_one(batch: Batch, as_json: bool, line) -> None:
     for result in batch:
-        if as_json:
-            click.echo(json.dumps(result.to_json(), ensure_ascii=True))
+        if as_json and not result.failed:
+            click.echo(json.dumps(result.data, indent=2))
         if result.failed:
             click.echo(f"error: {printable(result.message)}", err=True)
             sys.exit(1)
@@ -156,17 +157,3 @@ class _Progress:
     def __exit__(self, *exc):
         if self.bar is not None:
             self.bar.stop()
-
-
-def printable(text: str) -> str:
-    """A file name as it may be shown: control characters and undecodable bytes escaped."""
-    out = []
-    for ch in text:
-        code = ord(ch)
-        if 0xDC80 <= code <= 0xDCFF:                    # an undecodable byte (surrogateescape)
-            out.append(f"\\x{code - 0xDC00:02x}")
-        elif code < 0x20 or code == 0x7F or 0x80 <= code < 0xA0:
-            out.append(repr(ch)[1:-1])
-        else:
-            out.append(ch)
-    return "".join(out)

@@ -35,13 +35,17 @@ def compress_task(source: str, target: str, codec: str, params: dict, read_optio
     from ..codecs import container
     from ..codecs.report import load_skeleton
     from ..io import atomic_output
+    from ..outputs import check_output, inputs_of
+    inputs = inputs_of(source, read_options=read_options)
     if make_folder:
         Path(target).parent.mkdir(parents=True, exist_ok=True)
+    check_output(target, inputs)                 # before the read: a refusal costs nothing
     motion = load_skeleton(source, **read_options)
-    with atomic_output(target) as tmp:
+    with atomic_output(target, inputs) as tmp:
         enc = container.write(tmp, motion, codec, params)
     raw = motion.n_joints * motion.n_frames * 40
-    return {"codec": codec, "frames": motion.n_frames, "payload_bytes": enc.payload_bytes,
+    return {"input": source, "output": target, "codec": codec, "frames": motion.n_frames,
+            "payload_bytes": enc.payload_bytes,
             "file_bytes": os.path.getsize(target),
             "ratio_acl": raw / enc.payload_bytes if enc.payload_bytes else 0.0}
 

@@ -16,6 +16,7 @@ from pathlib import Path
 from ..errors import MocaptermWarning, UsageError
 from .batch import FAILED, SKIPPED, Batch, FileJob, FileResult, result_of, run_jobs
 from .jobs import Task
+from ..outputs import prepare_batch_folder
 from .ledger import Ledger
 
 
@@ -117,13 +118,20 @@ class ConvertRequest:
 def convert_task(source: str, target: str, to_format: str | None, from_format: str | None,
                  units: str | None, precision: int | None, read_options: dict,
                  make_folder: bool = False) -> dict:
+    """One file converted (``make_folder``: a batch's subfolder made when missing)."""
     from .. import io
+    from ..core.motion import Motion
+    from ..outputs import check_output, inputs_of
+    inputs = inputs_of(source, read_options=read_options)
     if make_folder:
         Path(target).parent.mkdir(parents=True, exist_ok=True)
+    check_output(target, inputs)                 # before the read: a refusal costs nothing
     data = io.load(source, from_format, units=units, **read_options)
     opts = {} if precision is None else {"precision": precision}
-    fmt = io.save_as(data, target, to_format, **opts)
-    return {"format": fmt.name, "frames": data.n_frames, "bytes": os.path.getsize(target)}
+    fmt = io.save_as(data, target, to_format, inputs=inputs, **opts)
+    kind = "skeleton" if isinstance(data, Motion) and "skeleton" in fmt.writes else "markers"
+    return {"input": source, "output": target, "format": fmt.name, "kind": kind,
+            "frames": data.n_frames}
 
 
 def convert(ctx, request: ConvertRequest, *, fail_fast: bool = False) -> Batch:
@@ -183,17 +191,6 @@ class OutputPlan:
 
 def is_batch(inputs, files, output: Path) -> bool:
     return output.is_dir() or len(files) > 1 or any(Path(p).is_dir() for p in inputs)
-
-
-def prepare_batch_folder(output: Path) -> Path:
-    """A batch's output folder, made (with its parents) when missing."""
-    if output.exists() and not output.is_dir():
-        raise UsageError(f"{output} is a file, not a folder: several inputs need an output folder")
-    try:
-        output.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise UsageError(f"{output}: cannot make the output folder ({exc.strerror or exc})") from None
-    return output
 
 
 def batch_targets(inputs, files, output: Path, ext: str) -> dict[Path, Path]:

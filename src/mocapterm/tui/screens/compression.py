@@ -20,6 +20,7 @@ from ...codecs.params import parse_params, split_items
 from ...codecs.report import EXPORTERS, ReportRow, roundtrip
 from ...errors import MocaptermError
 from ...services.compression import compress_task, report as run_report
+from ...text import printable
 from ..export import cannot_write, export_report
 from ..widgets.error_chart import ErrorChart
 from ..widgets.preview_pane import PreviewPane
@@ -261,6 +262,11 @@ class CompressionScreen(Screen):
         self.query_one("#preview-original", PreviewPane).show(original)
         self.query_one("#preview-decoded", PreviewPane).show(decoded, error_colors(per_joint))
 
+    def _inputs(self) -> list:
+        """What an export may not overwrite: the catalogue and the clips of the report."""
+        clips = [r["clip"] for r in self.rows]
+        return [self.session.catalog_path, *(c for c in clips if c)]
+
     def action_export(self) -> None:
         if not self.rows:
             self.notify("no results to export yet (g runs a report)", severity="warning")
@@ -271,14 +277,14 @@ class CompressionScreen(Screen):
                 return
             target = self.session.root / name if not name.startswith(("/", "~")) else name
             try:
-                path = export_report(self.report_rows, target, EXPORTERS)
+                path = export_report(self.report_rows, target, EXPORTERS, self._inputs())
             except MocaptermError as exc:
-                self.notify(str(exc), severity="error")
+                self.notify(printable(str(exc)), severity="error")
                 return
             except OSError as exc:
                 self.notify(cannot_write(target, exc), severity="error")
                 return
-            self.notify(f"wrote {path}")
+            self.notify(f"wrote {printable(path)}")
 
         self.app.push_screen(PromptDialog("Export the report to (.md, .csv or .json)",
                                           "compression-report.md"), done)

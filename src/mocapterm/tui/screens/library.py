@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import threading
 
+from rich.text import Text
 from textual import on, work
 from textual.binding import Binding
 from textual.containers import Horizontal, Vertical
@@ -14,6 +15,7 @@ from textual.timer import Timer
 from textual.widgets import Footer, Input, ProgressBar, Static, TabbedContent, TabPane
 
 from ...errors import MocaptermError
+from ...text import printable
 from ..widgets.clip_detail import ClipDetail
 from ..widgets.clip_table import ClipTable
 from ..widgets.preview_pane import PreviewPane
@@ -28,7 +30,10 @@ FIRST_PAGE = 200        # clips shown at once on opening; the rest follow from a
 class LibraryScreen(Screen):
     BINDINGS = [
         Binding("slash", "focus_filter", "Filter", tooltip="Filter: text or search syntax"),
-        Binding("escape", "clear_filter", "Clear filter", show=False),
+        # esc leaves the player for the list (shown while the player has the keys), else
+        # clears the filter: the first binding whose check_action allows it runs.
+        Binding("escape", "back_to_list", "List", tooltip="Back to the clip list (from the player)"),
+        Binding("escape", "clear_filter", "Clear filter", show=False, tooltip="Clear the filter"),
         Binding("t", "edit_tags", "Tags", tooltip="Edit tags"),
         Binding("n", "edit_note", "Note", show=False, tooltip="Edit the note"),
         Binding("d", "toggle_side", "Side pane", show=False, tooltip="Show or hide the side pane"),
@@ -72,7 +77,8 @@ class LibraryScreen(Screen):
 
     def on_mount(self) -> None:
         self.query_one("#scan-bar").display = False
-        self.query_one("#title", Static).update(f"mocapterm · {self.session.root.name}")
+        # Text, not markup: a folder named "[red]x" is shown as it is
+        self.query_one("#title", Static).update(Text(f"mocapterm · {printable(self.session.root.name)}"))
         self._first_page()
         self.query_one(ClipTable).focus()
         if self.app.scan_on_start:
@@ -142,6 +148,23 @@ class LibraryScreen(Screen):
 
     def action_focus_filter(self) -> None:
         self.query_one("#filter", Input).focus()
+
+    def check_action(self, action: str, parameters: tuple) -> bool | None:
+        # While the player has the keys, "esc List" takes the footer room of "/ Filter" (at
+        # 80 columns Help and Quit must stay): esc first, then / filters.
+        if action == "back_to_list":
+            return self._player_focused()
+        if action == "focus_filter":
+            return not self._player_focused()
+        return True
+
+    def _player_focused(self) -> bool:
+        preview = self._optional(PreviewPane)
+        return preview is not None and preview.view is not None and self.focused is preview.view
+
+    def action_back_to_list(self) -> None:
+        """From the player back to the clip list, the filter kept."""
+        self.query_one(ClipTable).focus()
 
     def action_clear_filter(self) -> None:
         box = self.query_one("#filter", Input)
@@ -227,9 +250,9 @@ class LibraryScreen(Screen):
     def on_descendant_focus(self) -> None:
         # The focused player's keys come first in the footer; Help and Quit then need the
         # room the palette hint takes at 80 columns (ctrl+p still opens the palette).
-        preview = self._optional(PreviewPane)
-        playing = preview is not None and preview.view is not None and self.focused is preview.view
+        playing = self._player_focused()
         self.query_one(Footer).show_command_palette = not playing
+        self.refresh_bindings()     # "esc List" shows only while the player has the keys
 
     def _optional(self, cls):
         """A pane's widget, or None while it is still being mounted (they mount lazily)."""
@@ -249,11 +272,11 @@ class LibraryScreen(Screen):
             try:
                 self.session.set_tags(clip, text.replace(",", " ").split())
             except MocaptermError as exc:
-                self.notify(str(exc), severity="error")
+                self.notify(printable(str(exc)), severity="error")
                 return
             self.reload(keep=clip.id)
 
-        self.app.push_screen(PromptDialog(f"Tags of {clip.name} (space-separated)",
+        self.app.push_screen(PromptDialog(f"Tags of {printable(clip.name)} (space-separated)",
                                           " ".join(clip.tags)), done)
 
     def action_edit_note(self) -> None:
@@ -266,7 +289,7 @@ class LibraryScreen(Screen):
                 self.session.set_note(clip, text)
                 self.reload(keep=clip.id)
 
-        self.app.push_screen(PromptDialog(f"Note on {clip.name}", clip.note, multiline=True), done)
+        self.app.push_screen(PromptDialog(f"Note on {printable(clip.name)}", clip.note, multiline=True), done)
 
     def action_next_tab(self) -> None:
         """Details -> Skeleton -> Preview -> Details (showing the side pane if hidden)."""
