@@ -134,26 +134,21 @@ def test_report_api_cancels(corpus):
     assert len(rows) == 1 and seen == [1]
 
 
-def test_report_interrupted_drops_the_queued_work(corpus, monkeypatch):
-    """Ctrl-C in a report of several workers: the queued files are cancelled, not run
-    to the end before the command can exit."""
+def test_report_interrupted_drops_the_queued_work(corpus):
+    """Ctrl-C in a report of several workers: the queued (file, codec) tasks are dropped and
+    the workers stopped, not run to the end before the command can exit."""
+    import multiprocessing
     import pytest
-    from concurrent.futures import ProcessPoolExecutor
     from mocapterm.codecs import report
-    futures = []
-
-    class Pool(ProcessPoolExecutor):
-        def submit(self, *args, **kwargs):
-            futures.append(super().submit(*args, **kwargs))
-            return futures[-1]
-    monkeypatch.setattr(report, "ProcessPoolExecutor", Pool)
+    seen = []
 
     def progress(done, total, row):
+        seen.append((done, total))
         raise KeyboardInterrupt
     with pytest.raises(KeyboardInterrupt):
         report.run_report([corpus / "acl"], ["lossless", "thesis"], progress=progress, jobs=2)
-    measured = [f for f in futures if f.done() and not f.cancelled() and f.exception() is None]
-    assert len(futures) >= 16 and len(measured) <= 6   # 2 running, 3 in the workers' queue, 1 done
+    assert seen[0][0] == 1 and seen[0][1] >= 14
+    assert not multiprocessing.active_children()       # every worker stopped
 
 
 def test_report_table_fits_80_columns(corpus, tmp_path, monkeypatch):

@@ -42,12 +42,12 @@ def test_the_readme_convert_comment_lists_only_writers_and_names_to():
 
 def test_the_tui_parameter_example_is_accepted():
     from mocapterm.codecs import get_codec
-    from mocapterm.tui.screens.compression import params_by_codec, parse_params
+    from mocapterm.codecs.params import parse_params, split_items
     text = (ROOT / "docs" / "tui.md").read_text()
     example = re.search(r"e\.g\. `(\w+=[\d.]+)`", text).group(1)
-    got = params_by_codec(parse_params(example), [get_codec("vbr")])
+    got = parse_params(split_items(example), ["vbr"], where="parameter")
     key, value = example.split("=")
-    assert got == {"vbr": {key: float(value)}}
+    assert got == {"vbr": {key: value}}
     get_codec("vbr").resolve(got["vbr"])       # in the codec's range
 
 

@@ -94,8 +94,8 @@ def test_the_help_lists_each_key_once():
 @pytest.mark.asyncio
 async def test_the_transition_save_never_writes_over_a_clip(archive, monkeypatch):
     from mocapterm.tui.screens import transition
-    from .test_tui_screens import answer, fake_find, fake_make
-    monkeypatch.setattr(transition, "transition_functions", lambda: (fake_find, fake_make))
+    from .test_tui_screens import answer, with_fake_synthesis
+    with_fake_synthesis(monkeypatch)
     app = MocaptermApp(archive, scan_on_start=False)
     async with app.run_test(size=(120, 40)) as pilot:
         await pilot.press("3")

@@ -221,7 +221,7 @@ def convert(paths, output, to_format, from_format, units, precision, force, as_j
     from .services.files import ConvertRequest, convert as convert_files
     if output is None:
         if len(paths) != 2:
-            raise UsageError("convert takes SOURCE TARGET, or SOURCES... -o OUTPUT")
+            raise click.UsageError("convert takes SOURCE TARGET, or SOURCES... -o OUTPUT")
         paths, output = paths[:1], paths[1]
         if output.is_dir() and not paths[0].is_dir():
             raise UsageError(f"{printable(output)} is a folder: give the output file's name, "

@@ -22,6 +22,7 @@ from multiprocessing.connection import Connection, wait
 from .jobs import Limits, Outcome, Task, run_inline
 
 _POLL_S = 0.2
+READY = "ready"         # a worker's first message: imported and waiting (its deadlines start now)
 
 
 def cores() -> int:
@@ -37,6 +38,7 @@ def _serve(conn: Connection, memory_bytes: int | None) -> None:
     if memory_bytes:
         import resource
         resource.setrlimit(resource.RLIMIT_AS, (memory_bytes, memory_bytes))
+    conn.send(READY)
     while True:
         try:
             task = conn.recv()
@@ -61,12 +63,26 @@ class _Worker:
         self.process.start()
         child.close()
         self.task: Task | None = None
+        self.ready = False
+        self.timeout_s: float | None = None
         self.deadline = float("inf")
 
     def give(self, task: Task, timeout_s: float | None) -> None:
-        self.task = task
-        self.deadline = time.monotonic() + timeout_s if timeout_s else float("inf")
+        """Hand over a task; its time starts once the worker is ready (a worker's start-up,
+        slow on a loaded machine, is not the task's)."""
+        self.task, self.timeout_s = task, timeout_s
+        self.deadline = float("inf")
+        if self.ready:
+            self._start_clock()
         self.conn.send(task)
+
+    def became_ready(self) -> None:
+        self.ready = True
+        if self.task is not None:
+            self._start_clock()
+
+    def _start_clock(self) -> None:
+        self.deadline = time.monotonic() + self.timeout_s if self.timeout_s else float("inf")
 
     def stop(self, kill: bool = False) -> None:
         if self.process.is_alive():
@@ -128,6 +144,9 @@ class LocalEngine:
             if id(worker) in finished:
                 continue
             outcome = self._receive(worker) if ready is worker.conn else None
+            if outcome == READY:
+                worker.became_ready()
+                continue
             if outcome is None:
                 finished[id(worker)] = (self._lost(worker), worker, False)
             else:
