@@ -14,6 +14,7 @@ from pathlib import Path
 import click
 
 from .errors import UsageError
+from .io import check_option_file
 
 
 def read_option_flags(command):
@@ -35,7 +36,10 @@ def read_option_flags(command):
 
 
 def parse_read_options(items, asf: Path | None = None) -> dict[str, str | Path]:
-    """``["fps=60", "asf=a.asf"]`` -> {"fps": "60", "asf": "a.asf"}; the format converts."""
+    """``["fps=60", "asf=a.asf"]`` -> {"fps": "60", "asf": "a.asf"}; the format converts.
+    ``asf`` must name a regular file (a pipe or a device is refused here, once for all the
+    files a command reads); a path in ``items`` is checked by ``io.load`` once the file's
+    format says which of its options are paths."""
     out: dict[str, str | Path] = {}
     for item in items:
         key, sep, value = item.partition("=")
@@ -48,5 +52,5 @@ def parse_read_options(items, asf: Path | None = None) -> dict[str, str | Path]:
     if asf is not None:
         if "asf" in out:
             raise UsageError("give --asf or --read-option asf=..., not both")
-        out["asf"] = asf
+        out["asf"] = check_option_file(asf, "--asf")
     return out

@@ -100,6 +100,32 @@ def _refuse_special_file(path) -> None:
         raise FormatError(path, "not a regular file (a pipe or a device), expected a motion file")
 
 
+def check_option_file(path: str | os.PathLike, label: str) -> Path:
+    """``path`` if it names a regular file. A file that a reader option names (an AMC's
+    ``asf``) is read whole, so a pipe would block for ever and a device such as the zero
+    device would be read until memory runs out; a directory cannot be read at all. Raises
+    UsageError, starting with ``label`` (e.g. "--asf"), for those and for a missing file."""
+    path = Path(path)
+    try:
+        mode = os.stat(path).st_mode
+    except FileNotFoundError:
+        raise UsageError(f"{label}: no such file {path}") from None
+    except OSError:
+        return path   # unreadable: the reader says why
+    kind = _file_kind(mode)
+    if kind != "a regular file":
+        raise UsageError(f"{label}: {path} is {kind}, expected a regular file")
+    return path
+
+
+def _file_kind(mode: int) -> str:
+    for test, kind in ((stat.S_ISREG, "a regular file"), (stat.S_ISDIR, "a directory"),
+                       (stat.S_ISFIFO, "a pipe"), (stat.S_ISSOCK, "a socket")):
+        if test(mode):
+            return kind
+    return "a device"
+
+
 def load(path: str | os.PathLike, format: str | FormatPlugin | None = None, *, units: str | None = None,
          **options) -> Motion | Markers:
     """Read a motion or marker file; the format is detected unless named."""
@@ -150,6 +176,8 @@ def reader_options(fmt: FormatPlugin, options: dict, path=None) -> dict:
             except (TypeError, ValueError):
                 raise UsageError(f"{where}read option {key}={value!r}: expected "
                                  f"{_KINDS.get(convert, convert.__name__)}") from None
+        if convert is Path:
+            value = check_option_file(value, f"{where}read option {key}")
         out[key] = value
     return out
 

@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 import os
 import re
+import stat
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -77,7 +78,10 @@ class Plan:
     def load(cls, path: str | os.PathLike) -> "Plan":
         path = Path(path)
         try:
-            size = path.stat().st_size
+            st = path.stat()
+            if not stat.S_ISREG(st.st_mode):   # a pipe would block for ever, a device never end
+                raise FormatError(path, "not a regular file (a pipe or a device), expected a plan")
+            size = st.st_size
             if size > MAX_PLAN_BYTES:
                 raise FormatError(path, f"plan is {size} bytes, more than {MAX_PLAN_BYTES}")
             text = path.read_bytes().decode("utf-8")
@@ -186,16 +190,33 @@ def _read_options(read, where: str) -> dict:
     return dict(read)
 
 
-def _clip_options(pc: PlanClip, base: Path, options: dict) -> dict:
+def _check_clip_file(plan: "Plan", k: int, path: Path) -> None:
+    """A clip must be a regular file: a plan is data, and a pipe or a device named in it
+    would block the reader for ever or never end."""
+    if not path.exists():
+        raise SynthesisError(f"{plan.source}: clip {k + 1}: no such file {path}")
+    if not path.is_file():
+        raise SynthesisError(f"{plan.source}: clip {k + 1}: {path} is not a regular file "
+                             "(a pipe, a device or a directory)")
+
+
+def _clip_options(pc: PlanClip, base: Path, options: dict, where: str) -> dict:
     """The command line's reader options, then the clip's (a relative file path in them is
-    relative to the plan's folder)."""
+    relative to the plan's folder, and must name a regular file, checked here whatever
+    the loader)."""
     from .. import io
     if not pc.read:
         return options
     declared = io.detect(pc.path).read_options or {}
-    own = {k: base / v if declared.get(k) is Path and not Path(v).is_absolute() else v
+    own = {k: _option_path(base, v, f"{where}: read option {k}") if declared.get(k) is Path else v
            for k, v in pc.read.items()}
     return {**options, **own}
+
+
+def _option_path(base: Path, value, label: str) -> Path:
+    from ..io import check_option_file
+    path = Path(str(value))
+    return check_option_file(path if path.is_absolute() else base / path, label)
 
 
 @dataclass
@@ -223,9 +244,8 @@ def load_clips(plan: Plan, loader=None, read_options: dict | None = None) -> lis
     cache: dict[str, Motion] = {}
     clips = []
     for k, pc in enumerate(plan.clips):
-        if not pc.path.is_file():
-            raise SynthesisError(f"{plan.source}: clip {k + 1}: no such file {pc.path}")
-        options = _clip_options(pc, base, read_options or {})
+        _check_clip_file(plan, k, pc.path)
+        options = _clip_options(pc, base, read_options or {}, f"{plan.source}: clip {k + 1}")
         key = repr((os.fspath(pc.path), sorted(options.items())))
         if key not in cache:
             data = load(pc.path, **options)
