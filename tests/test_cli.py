@@ -25,6 +25,7 @@ def mocapterm(*args, env=None):
                           capture_output=True, text=True, timeout=120, env=env)
 
 
+@pytest.mark.corpus
 def test_info_json_is_the_documented_contract():
     res = run("info", "--json", REST, CORPUS / "bvh" / "Boxing_Toes.bvh")
     assert res.exit_code == 0, res.output
@@ -45,6 +46,7 @@ def test_info_walks_directories_and_prints_a_table():
     assert "angry_walk.bvh" in res.output and "1096" in res.output
 
 
+@pytest.mark.corpus
 def test_info_reports_bad_files_and_exits_1(tmp_path):
     bad = tmp_path / "bad.bvh"
     bad.write_text("HIERARCHY\nROOT a\n{\n")
@@ -54,6 +56,7 @@ def test_info_reports_bad_files_and_exits_1(tmp_path):
     assert "error" in data[1] and str(bad) in data[1]["error"]
 
 
+@pytest.mark.corpus
 def test_info_table_prints_each_bad_file_as_one_error_line_on_stderr(tmp_path):
     bad = tmp_path / ("a_rather_long_folder_name_" * 3) / "empty_take_with_a_long_name.trc"
     bad.parent.mkdir()
@@ -63,6 +66,7 @@ def test_info_table_prints_each_bad_file_as_one_error_line_on_stderr(tmp_path):
     assert proc.stderr == f"error: {bad}:1: empty file, expected a TRC header ('PathFileType ...')\n"
 
 
+@pytest.mark.corpus
 def test_convert_round_trips_and_refuses_unknown_targets(tmp_path):
     out = tmp_path / "out.bvh"
     res = run("convert", REST, out)
@@ -73,6 +77,7 @@ def test_convert_round_trips_and_refuses_unknown_targets(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["out.bvh"]   # no temporary left behind
 
 
+@pytest.mark.corpus
 def test_validate_prints_one_line_a_bad_file(tmp_path):
     good = tmp_path / "good.bvh"
     good.write_bytes(REST.read_bytes())
@@ -87,6 +92,7 @@ def test_validate_prints_one_line_a_bad_file(tmp_path):
     assert [r["ok"] for r in json.loads(res.output)] == [False, True]
 
 
+@pytest.mark.corpus
 def test_validate_lists_tolerated_problems_as_warnings():
     proc = mocapterm("validate", CORPUS / "bvh" / "Boxing_Toes.bvh")
     assert proc.returncode == 0 and "warning: the header says 3069 frames" in proc.stdout
@@ -141,6 +147,7 @@ def test_open_without_a_terminal_is_one_error_line(tmp_path):
                                               f"for a listing: mocapterm info {tmp_path}\n")
 
 
+@pytest.mark.corpus
 def test_an_output_that_cannot_be_created_is_one_error_line(tmp_path, monkeypatch):
     import tempfile
 
@@ -156,6 +163,7 @@ def test_an_unknown_unit_is_one_error_line():
     assert res.exit_code == 1 and res.output.startswith("error: unknown length unit 'parsecs' (expected one of m,")
 
 
+@pytest.mark.corpus
 def test_a_pipe_is_never_read(tmp_path):
     """A FIFO named like a motion file would block a reader for ever: walks skip it, and
     naming it is one error line."""
@@ -188,6 +196,7 @@ def test_help_and_version():
     assert run("--version").output.startswith("mocapterm, version")
 
 
+@pytest.mark.corpus
 def test_info_table_keeps_one_line_a_file_at_80_columns(tmp_path, monkeypatch):
     """Paths relative to the folder named; an over-long one loses its middle, never folds."""
     monkeypatch.setenv("COLUMNS", "80")
@@ -212,6 +221,7 @@ def test_info_table_keeps_one_line_a_file_at_80_columns(tmp_path, monkeypatch):
     assert sorted(d["path"] for d in data) == sorted(map(str, names))
 
 
+@pytest.mark.corpus
 def test_info_table_of_files_is_relative_to_their_common_parent(tmp_path, monkeypatch):
     monkeypatch.setenv("COLUMNS", "80")
     for sub in ("a", "b"):

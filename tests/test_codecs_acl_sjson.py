@@ -23,6 +23,7 @@ def test_corpus_has_the_seven_cmu_clips(corpus):
     assert set(EXPECTED) <= names
 
 
+@pytest.mark.corpus
 @pytest.mark.parametrize("path", CLIPS, ids=lambda p: p.name)
 def test_reads_every_clip_with_its_header(path):
     m = mocapterm.load(path)
@@ -55,6 +56,7 @@ def test_scale_tracks_are_kept(corpus):
     assert (s > 0).any() and (s < 0).any()         # the file's positive and negative scale
 
 
+@pytest.mark.corpus
 @pytest.mark.parametrize("path", CLIPS, ids=lambda p: p.name)
 def test_round_trip_is_exact(path, tmp_path):
     m = mocapterm.load(path)

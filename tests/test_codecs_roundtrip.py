@@ -52,6 +52,7 @@ def test_vbr_stays_within_its_bound_on_bvh(path, motion):
     assert enc.payload_bytes < m.n_joints * m.n_frames * 40
 
 
+@pytest.mark.corpus
 @pytest.mark.parametrize("path", ACL_CLIPS, ids=lambda p: p.name)
 def test_vbr_stays_within_its_bound_on_acl_clips_with_random_access(path):
     m = mocapterm.load(path)

@@ -56,6 +56,7 @@ def matrix_fk_frame(motion, f):
     return np.array([w[:3, 3] for w in world])
 
 
+@pytest.mark.corpus
 @pytest.mark.parametrize("path", corpus_files("bvh", "94_01.bvh", "samba_dancing.bvh",
                                               "Brekel_*.bvh", "bandai_walk_happy_001.bvh"),
                          ids=lambda p: p.name)
@@ -66,6 +67,7 @@ def test_fk_matches_an_independent_matrix_chain(path):
         assert np.allclose(pos[f], matrix_fk_frame(m, f), atol=1e-9 * max(1, m.skeleton.rest_height()))
 
 
+@pytest.mark.corpus
 def test_fk_matches_pybvh_on_cmu_dance():
     pybvh = pytest.importorskip("pybvh")
     path = corpus_files("bvh", "94_01.bvh")[0]
@@ -74,6 +76,7 @@ def test_fk_matches_pybvh_on_cmu_dance():
     assert np.allclose(ours, theirs, atol=1e-9)
 
 
+@pytest.mark.corpus
 @pytest.mark.parametrize("with_scales", [False, True])
 def test_c_accelerator_and_numpy_fk_agree(with_scales):
     if kinematics._c_fk is None:

@@ -38,6 +38,7 @@ def test_the_corpus_is_here():
     assert len(BVH_FILES) >= 20, f"expected the BVH corpus in {CORPUS}"
 
 
+@pytest.mark.corpus
 @pytest.mark.parametrize("path", BVH_FILES, ids=lambda p: p.name)
 def test_every_corpus_bvh_loads_with_the_right_shape(path):
     with warnings.catch_warnings():
@@ -49,6 +50,7 @@ def test_every_corpus_bvh_loads_with_the_right_shape(path):
     assert m.skeleton.units != "unknown"
 
 
+@pytest.mark.corpus
 @pytest.mark.parametrize("path", BVH_FILES, ids=lambda p: p.name)
 def test_round_trip_reproduces_channels_and_world_positions(path, tmp_path):
     with warnings.catch_warnings():
@@ -70,6 +72,7 @@ def test_round_trip_reproduces_channels_and_world_positions(path, tmp_path):
     assert np.abs(b.world_positions(True) - a.world_positions(True)).max() < 1e-6 * h
 
 
+@pytest.mark.corpus
 @pytest.mark.parametrize("path", BVH_FILES, ids=lambda p: p.name)
 def test_metadata_path_agrees_with_a_full_read(path):
     with warnings.catch_warnings():
@@ -82,6 +85,7 @@ def test_metadata_path_agrees_with_a_full_read(path):
         assert getattr(fast, key) == pytest.approx(getattr(full, key)), key
 
 
+@pytest.mark.corpus
 def test_header_count_that_disagrees_warns_and_reads_the_rows():
     path = CORPUS / "bvh" / "Boxing_Toes.bvh"
     with pytest.warns(MocaptermWarning, match="3069 frames, the data has 3070"):
@@ -90,6 +94,7 @@ def test_header_count_that_disagrees_warns_and_reads_the_rows():
     assert any("3069" in w for w in m.meta["warnings"])
 
 
+@pytest.mark.corpus
 def test_metadata_path_does_not_believe_an_impossible_frame_count(tmp_path):
     raw = (CORPUS / "bvh" / "rest.bvh").read_bytes().replace(b"Frames: 1", b"Frames: 99999999999")
     p = tmp_path / "claims.bvh"
@@ -106,6 +111,7 @@ def test_keywords_in_any_case(tmp_path):
     assert m.channels == [("Xposition", "Yposition", "Zposition")] and 0 in m.skeleton.end_sites
 
 
+@pytest.mark.corpus
 def test_malformed_tpose_is_read_tolerantly_with_warnings():
     with pytest.warns(MocaptermWarning) as rec:
         m = mocapterm.load(CORPUS / "bvh" / "t-pose.bvh")
@@ -114,6 +120,7 @@ def test_malformed_tpose_is_read_tolerantly_with_warnings():
     assert m.n_frames == 1 and "Site" not in m.skeleton.names and len(m.skeleton.end_sites) == 13
 
 
+@pytest.mark.corpus
 def test_mixed_rotation_orders_are_kept_per_joint(tmp_path):
     m = mocapterm.load(CORPUS / "bvh" / "samba_dancing.bvh")
     orders = set(m.rotation_orders())
@@ -236,6 +243,7 @@ def mutations(raw: bytes, rng: random.Random):
 SMALL = [p for p in BVH_FILES if os.path.getsize(p) < 400_000]
 
 
+@pytest.mark.corpus
 @pytest.mark.parametrize("path", SMALL, ids=lambda p: p.name)
 def test_fuzzed_real_files_raise_only_format_errors(path, tmp_path):
     rng = random.Random(path.name)
@@ -274,6 +282,7 @@ def _same_motion(a, b, huge_rows: int = 0):
     assert np.allclose(a.rotations[:huge_rows], b.rotations[:huge_rows], rtol=0, atol=1e-8)
 
 
+@pytest.mark.corpus
 @pytest.mark.parametrize("name", ["94_01.bvh", "samba_dancing.bvh", "05_20-daz.bvh", "t-pose.bvh"])
 def test_accelerated_and_numpy_loads_agree(name):
     with warnings.catch_warnings():
@@ -371,6 +380,7 @@ np.save(sys.argv[2], np.concatenate([m.rotations.ravel(), m.translations.ravel()
 """
 
 
+@pytest.mark.corpus
 def test_without_the_c_extension_a_load_gives_the_same_motion(tmp_path):
     """The import fallbacks themselves: a process where mocapterm._speedups cannot be
     imported reads a corpus file to the same motion and world positions."""
@@ -405,6 +415,7 @@ def test_reader_and_writer_make_no_python_loop_over_frames(tmp_path):
     assert_flat(lambda n: motions[n], lambda m: bvh.write_bvh(m, tmp_path / "w.bvh"), large=2000, slack=40)
 
 
+@pytest.mark.corpus
 def test_sniffing_opens_a_misnamed_file(tmp_path):
     p = tmp_path / "clip.dat"
     p.write_bytes((CORPUS / "bvh" / "rest.bvh").read_bytes())

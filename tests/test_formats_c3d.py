@@ -57,6 +57,7 @@ def test_corpus_file(corpus, name):
     assert info.marker_names == data.names
 
 
+@pytest.mark.corpus
 @pytest.mark.parametrize("path", READABLE, ids=lambda p: p.name)
 def test_points_equal_the_packages_own_reader(path):
     data = read_c3d(path)
@@ -66,6 +67,7 @@ def test_points_equal_the_packages_own_reader(path):
     assert np.allclose(data.positions, ref, atol=1e-3, rtol=1e-6, equal_nan=True)
 
 
+@pytest.mark.corpus
 @pytest.mark.parametrize("path", READABLE, ids=lambda p: p.name)
 def test_parameters_equal_the_packages(path):
     """Every parameter the c3d package finds, with the same dimensions and bytes."""

@@ -64,6 +64,7 @@ def exported(tmp_path_factory):
     return out
 
 
+@pytest.mark.corpus
 def test_every_export_passes_the_khronos_validator(gltf_validator, exported):
     assert len(exported) >= 2 * 25
     reports = _validate(gltf_validator, exported)

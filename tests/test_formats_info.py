@@ -46,6 +46,7 @@ def test_every_format_is_in_the_corpus(corpus):
     assert {"acl-sjson", "amc", "asf", "ase", "bvh", "c3d", "trc"} <= {f for f, _ in CLAIMED}
 
 
+@pytest.mark.corpus
 @pytest.mark.parametrize("fmt,path", CLAIMED, ids=[f"{f}-{p.name}" for f, p in CLAIMED])
 def test_read_info_agrees_with_a_full_read(fmt, path):
     if not _loads(fmt, path):

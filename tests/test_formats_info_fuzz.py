@@ -28,6 +28,7 @@ BINARY = {"c3d": corpus_files("c3d", "sample01__Eb015pr.c3d") + corpus_files("c3
 CASES = [(f, p) for f, ps in TEXT.items() for p in ps] + [(f, p) for f, ps in BINARY.items() for p in ps]
 
 
+@pytest.mark.corpus
 @pytest.mark.parametrize("fmt_name,path", CASES, ids=[f"{f}-{p.name}" for f, p in CASES])
 def test_read_info_of_mutated_files_fails_cleanly(fmt_name, path, tmp_path):
     raw = path.read_bytes()

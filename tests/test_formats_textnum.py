@@ -50,6 +50,7 @@ def test_bad_arguments():
         textnum.parse_delimited(b"1", 0, "\t", 0)
 
 
+@pytest.mark.corpus
 @pytest.mark.parametrize("path", corpus_files("trc", "*.trc"), ids=lambda p: p.name)
 def test_corpus_tables_agree(path):
     raw = path.read_bytes()

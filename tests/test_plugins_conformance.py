@@ -83,6 +83,7 @@ def converted_dir(tmp_path_factory) -> Path:
     return tmp_path_factory.mktemp("converted")
 
 
+@pytest.mark.corpus
 @pytest.mark.parametrize("name, check", FORMAT_CASES, ids=[f"{n}-{c}" for n, c in FORMAT_CASES])
 def test_builtin_format_conformance(name, check, tmp_path, converted_dir):
     fmt = io.format_named(name)
@@ -103,6 +104,7 @@ def test_every_builtin_format_has_its_cases():
     assert all(c in dict.fromkeys(c for _, c in FORMAT_CASES) for c in ("sniff_accepts", "garbage"))
 
 
+@pytest.mark.corpus
 def test_known_bad_corpus_files_are_format_errors():
     """The files that do not read, read with the project's error (never a crash)."""
     for fmt in builtin("formats"):

@@ -32,6 +32,7 @@ def run(text: str, tmp_path, name="plan.toml"):
 BANDAI = ["bandai_kick_normal_001.bvh", "bandai_bow_musical_001.bvh", "bandai_kick_normal_001.bvh"]
 
 
+@pytest.mark.corpus
 def test_a_plan_becomes_one_continuous_motion(tmp_path):
     motion, report = run(plan_text(*BANDAI, options='window = "auto"'), tmp_path)
     data = report.to_json()
@@ -48,6 +49,7 @@ def test_a_plan_becomes_one_continuous_motion(tmp_path):
     assert np.isfinite(motion.rotations).all() and motion.n_frames == report.frames
 
 
+@pytest.mark.corpus
 @pytest.mark.parametrize("method", ["crossfade", "inertialize"])
 def test_every_seam_of_a_bandai_piece_is_smooth(tmp_path, method):
     """kick -> bow -> walk_happy -> walk-turn-left: the walk_happy -> walk-turn-left seam
@@ -60,6 +62,7 @@ def test_every_seam_of_a_bandai_piece_is_smooth(tmp_path, method):
     assert len(ratios) == 3 and max(ratios) <= 1.0
 
 
+@pytest.mark.corpus
 def test_fixed_in_and_out_times_are_where_the_seams_are(tmp_path):
     a = f'path = "{BVH / BANDAI[0]}"\nout = "8s"'
     b = f'path = "{BVH / BANDAI[1]}"\nin = "1.5s"'
@@ -68,6 +71,7 @@ def test_fixed_in_and_out_times_are_where_the_seams_are(tmp_path):
     assert abs(t.seam_a - 240) <= 1 and abs(t.seam_b - 45) <= 1
 
 
+@pytest.mark.corpus
 def test_tempo_puts_every_seam_on_a_beat(tmp_path):
     motion, report = run(plan_text(*BANDAI, options="tempo = 100"), tmp_path)
     beat = 60.0 / 100 * motion.fps                         # frames a beat
@@ -119,16 +123,19 @@ def test_toml_syntax_errors_carry_the_line(tmp_path):
     assert err.value.line == 3
 
 
+@pytest.mark.corpus
 def test_a_missing_clip_is_named(tmp_path):
     with pytest.raises(SynthesisError, match=r"clip 2: no such file .*nowhere\.bvh"):
         run(plan_text(BANDAI[0], f'path = "{tmp_path / "nowhere.bvh"}"'), tmp_path)
 
 
+@pytest.mark.corpus
 def test_mismatched_skeletons_name_the_joints(tmp_path):
     with pytest.raises(SynthesisError, match=r"different skeletons: joints differ: .*only in the first"):
         run(plan_text(BANDAI[0], "60_01_scaled.bvh"), tmp_path)
 
 
+@pytest.mark.corpus
 def test_impossible_options_are_refused(tmp_path):
     with pytest.raises(SynthesisError, match="no room for a transition"):
         run(plan_text(*BANDAI[:2], options='min_segment = "100s"'), tmp_path)
@@ -137,6 +144,7 @@ def test_impossible_options_are_refused(tmp_path):
         run(plan_text(BANDAI[0], late), tmp_path)
 
 
+@pytest.mark.corpus
 def test_one_clip_plans_cut_the_clip(tmp_path):
     clip = f'path = "{BVH / BANDAI[0]}"\nin = "1s"\nout = "3s"'
     motion, report = run(plan_text(clip), tmp_path)

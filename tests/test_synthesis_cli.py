@@ -27,6 +27,7 @@ def run(*args):
     return CliRunner().invoke(cli, [str(a) for a in args])
 
 
+@pytest.mark.corpus
 def test_transition_writes_the_motion_and_a_json_report(tmp_path):
     out = tmp_path / "joined.bvh"
     res = run("transition", *SALSA, "-o", out, "--json", "--candidates", "3")
@@ -41,6 +42,7 @@ def test_transition_writes_the_motion_and_a_json_report(tmp_path):
     assert motion.n_frames == report["frames"]
 
 
+@pytest.mark.corpus
 def test_transition_table_and_report_file(tmp_path):
     out, rep = tmp_path / "t.bvh", tmp_path / "t.json"
     res = run("transition", KICK, BOW, "-o", out, "--method", "inertialize", "--decay", "spring",
@@ -52,6 +54,7 @@ def test_transition_table_and_report_file(tmp_path):
     assert report["picked"] == 1 and report["seams"][0]["picked"] == 1
 
 
+@pytest.mark.corpus
 def test_transition_pick_names_the_candidate_used(tmp_path):
     out = tmp_path / "t.bvh"
     res = run("transition", KICK, BOW, "-o", out, "--pick", "2", "--json")
@@ -61,6 +64,7 @@ def test_transition_pick_names_the_candidate_used(tmp_path):
     assert report["seams"][0]["transition"]["cost_cm"] == report["candidates"][1]["cost_cm"]
 
 
+@pytest.mark.corpus
 def test_transition_preview_strip(tmp_path):
     from PIL import Image
     from mocapterm.synthesis.preview import seam_strip
@@ -75,6 +79,7 @@ def test_transition_preview_strip(tmp_path):
     assert strip.shape == (96, 3 * 64, 3) and strip.std() > 0
 
 
+@pytest.mark.corpus
 def test_transition_errors_are_one_line_and_leave_no_output(tmp_path):
     out = tmp_path / "never.bvh"
     res = run("transition", SALSA[0], KICK, "-o", out)
@@ -90,6 +95,7 @@ def test_transition_errors_are_one_line_and_leave_no_output(tmp_path):
     assert res.exit_code == 1 and "installed: " in res.output
 
 
+@pytest.mark.corpus
 def test_a_report_in_a_missing_folder_fails_before_the_motion_is_written(tmp_path):
     plan = tmp_path / "piece.toml"
     plan.write_text(f'[[clip]]\npath = "{KICK}"\n\n[[clip]]\npath = "{BOW}"\n')
@@ -100,6 +106,7 @@ def test_a_report_in_a_missing_folder_fails_before_the_motion_is_written(tmp_pat
         assert not out.exists()
 
 
+@pytest.mark.corpus
 def test_unknown_foot_joints_are_one_line(tmp_path):
     plan = tmp_path / "piece.toml"
     plan.write_text(f'[options]\nfeet = ["Foot_L", "lFoot"]\n[[clip]]\npath = "{KICK}"\n[[clip]]\npath = "{BOW}"\n')
@@ -110,6 +117,7 @@ def test_unknown_foot_joints_are_one_line(tmp_path):
         assert not (tmp_path / "x.bvh").exists()
 
 
+@pytest.mark.corpus
 def test_what_the_clips_of_a_plan_cannot_do_names_the_plan(tmp_path):
     plan = tmp_path / "piece.toml"
     plan.write_text(f'[[clip]]\npath = "{KICK}"\nout = "99s"\n[[clip]]\npath = "{BOW}"\n')
@@ -121,6 +129,7 @@ def test_what_the_clips_of_a_plan_cannot_do_names_the_plan(tmp_path):
     assert res.output == f"error: {plan}: clip 1: no such file {tmp_path / 'gone.bvh'}\n"   # named once
 
 
+@pytest.mark.corpus
 def test_a_graph_without_transitions_under_the_threshold_says_so(tmp_path):
     res = run("graph", "build", KICK, "--threshold", "1", "-o", tmp_path / "g.json")
     assert res.exit_code == 1 and "nan" not in res.output
@@ -134,6 +143,7 @@ def test_a_graph_file_missing_a_key_names_the_key(tmp_path):
     assert res.output == f"error: {g}: not a mocapterm-motion-graph file: the key 'fps' is missing\n"
 
 
+@pytest.mark.corpus
 def test_a_real_process_prints_no_traceback(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "mocapterm", "transition", str(KICK), str(SALSA[1]),
                            "-o", str(tmp_path / "x.bvh")], capture_output=True, text=True, timeout=120)
@@ -141,6 +151,7 @@ def test_a_real_process_prints_no_traceback(tmp_path):
     assert proc.stderr.strip().startswith("error:") and len(proc.stderr.strip().splitlines()) == 1
 
 
+@pytest.mark.corpus
 def test_choreo_writes_motion_and_report(tmp_path):
     plan = tmp_path / "piece.toml"
     plan.write_text(f'[options]\ntempo = 100\n\n[[clip]]\npath = "{KICK}"\n\n[[clip]]\npath = "{BOW}"\n')
@@ -161,6 +172,7 @@ def test_choreo_bad_plan_is_one_line(tmp_path):
     assert res.exit_code == 1 and "no such file" in res.output and res.output.count("\n") == 1
 
 
+@pytest.mark.corpus
 def test_graph_build_and_walk(tmp_path):
     files = corpus_files("bvh", "bandai_*.bvh")
     g = tmp_path / "g.json"
@@ -211,6 +223,7 @@ def register_synthesizers(register):
     register(Freeze())
 
 
+@pytest.mark.corpus
 def test_a_third_party_synthesizer_plugs_in():
     reload_plugins(builtins=BUILTIN_PLUGINS + (__name__,), entry_points=False)
     try:
@@ -234,6 +247,7 @@ def _amcs_alone(tmp_path, n=2):
 ASF = CORPUS / "asfamc" / "12.asf"
 
 
+@pytest.mark.corpus
 def test_choreo_reads_every_clip_with_the_reader_options(tmp_path):
     a, b = _amcs_alone(tmp_path)
     plan = tmp_path / "piece.toml"
@@ -245,6 +259,7 @@ def test_choreo_reads_every_clip_with_the_reader_options(tmp_path):
     assert len(json.loads(res.stdout)["segments"]) == 2
 
 
+@pytest.mark.corpus
 def test_graph_build_and_walk_read_every_clip_with_the_reader_options(tmp_path):
     amcs, g = _amcs_alone(tmp_path), tmp_path / "g.json"
     res = run("graph", "build", *amcs, "-o", g, "--json")
@@ -266,6 +281,7 @@ def test_clip_reading_commands_take_read_options(args):
     assert "--read-option KEY=VALUE" in text and "--asf" in text
 
 
+@pytest.mark.corpus
 def test_a_plan_clip_names_its_own_reader_options(tmp_path):
     """read = { asf = ... } in a [[clip]], a path relative to the plan's folder."""
     a, b = _amcs_alone(tmp_path)

@@ -52,6 +52,7 @@ def test_largest_scc_matches_brute_force():
         assert len(G.largest_scc(n, edges)) == len(brute_scc(n, edges))
 
 
+@pytest.mark.corpus
 def test_the_graph_is_strongly_connected_and_consistent(built):
     g, _, clips = built
     assert len(g.nodes) >= 4 and any(e.transition for e in g.edges)
@@ -78,6 +79,7 @@ def test_graph_files_round_trip(built):
     assert [e.transition for e in again.edges] == [e.transition for e in g.edges]
 
 
+@pytest.mark.corpus
 def test_walks_are_seeded_long_enough_and_smooth(built):
     g, path, clips = built
     graph = G.MotionGraph.load(path)
@@ -88,6 +90,7 @@ def test_walks_are_seeded_long_enough_and_smooth(built):
     assert all(t["metrics"]["pose_jump_cm"] < 3 * t["metrics"]["source_pose_jump_p99_cm"] for t in r1["transitions"])
 
 
+@pytest.mark.corpus
 def test_visit_passes_through_the_named_clips_in_order(built):
     g, path, _ = built
     names = sorted({g.paths[n.clip].rsplit("/", 1)[-1] for n in g.nodes})
@@ -119,6 +122,7 @@ def test_transitions_near_a_cut_are_moved_onto_it():
     assert [t for *_, t in accepted] == [t1]
 
 
+@pytest.mark.corpus
 def test_a_bandai_graph_walk_visits_in_order_and_reports_every_seam():
     """At 40 cm the four short Bandai clips join one graph (transitions that enter a clip
     late and leave it early are snapped onto shared cuts), and a walk told to visit three
@@ -137,6 +141,7 @@ def test_a_bandai_graph_walk_visits_in_order_and_reports_every_seam():
         assert seam["metrics"]["seam_jerk_ratio"] > 0 and "foot_skating_cm_s" in seam["metrics"]
 
 
+@pytest.mark.corpus
 def test_max_jerk_keeps_only_transitions_a_window_makes_smooth():
     from mocapterm.synthesis.judge import Judge
     from mocapterm.synthesis.transition import trial_metrics
@@ -166,6 +171,7 @@ def test_walk_options_are_checked(built):
         G.walk_graph(g, 5.0, visit=["nothing_here"])
 
 
+@pytest.mark.corpus
 def test_an_impossible_threshold_is_explained():
     clips = [mocapterm.load(p) for p in BANDAI[:2]]
     with pytest.raises(SynthesisError, match="raise --threshold"):
@@ -178,6 +184,7 @@ def test_mixed_skeletons_are_refused(corpus):
         G.build_graph(clips, ["a", "b"])
 
 
+@pytest.mark.corpus
 def test_a_changed_clip_is_noticed(built, tmp_path):
     g, path, _ = built
     data = json.loads(path.read_text())
@@ -232,6 +239,7 @@ def test_fuzzed_graph_files_raise_only_format_errors(built, tmp_path):
             assert time.monotonic() - start < 10
 
 
+@pytest.mark.corpus
 def test_transitions_between_clips_are_not_crowded_out_by_loops_within_one():
     # A clip's many cheap self-transitions must not claim every cut point first: the four
     # Bandai clips have transitions both ways under 40 cm, so all four must stay connected.

@@ -119,6 +119,7 @@ def test_gif_frame_count_is_bounded(tmp_path, monkeypatch):
     assert not list(tmp_path.iterdir())
 
 
+@pytest.mark.corpus
 def test_a_bad_file_is_one_line_from_a_real_process(tmp_path):
     bad = tmp_path / "bad.bvh"
     bad.write_bytes((CORPUS / "bvh" / "walk-cycle.bvh").read_bytes()[:900])
@@ -143,6 +144,7 @@ def test_a_gif_interrupted_is_one_line_and_leaves_no_file(tmp_path, monkeypatch)
     assert not list(tmp_path.iterdir())
 
 
+@pytest.mark.corpus
 def test_a_clip_without_frames_is_one_error_line(tmp_path):
     text = (CORPUS / "bvh" / "walk-cycle.bvh").read_text()
     clip = tmp_path / "none.bvh"

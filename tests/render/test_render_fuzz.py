@@ -49,6 +49,7 @@ def mutations(data: bytes, rng, n: int):
         yield kind, bytes(b)
 
 
+@pytest.mark.corpus
 def test_mutated_files_give_a_picture_or_one_line(tmp_path):
     rng = np.random.default_rng(2024)
     sources = [CORPUS / "bvh" / "walk-cycle.bvh", SAMPLE_DATA / "xia_angry_walk.bvh"]

@@ -77,6 +77,7 @@ def test_grid_spacing(x, want):
     assert nice_spacing(x) == pytest.approx(want)
 
 
+@pytest.mark.corpus
 def test_a_clip_without_frames_makes_an_empty_scene():
     """The browser builds the scene of any clip it lists; one of no frames must not crash
     it (the skeleton's end sites still count as points)."""
