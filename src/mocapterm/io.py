@@ -13,7 +13,7 @@ from pathlib import Path
 from .core import units as _units
 from .core.markers import Markers
 from .core.motion import Motion
-from .errors import FormatError, MocaptermError, MocaptermWarning, UsageError
+from .errors import FormatError, MocaptermError, MocaptermWarning, PluginError, UsageError
 from .formats.base import SNIFF_BYTES, FormatPlugin
 from .info import ClipInfo
 from .plugins import get_registry
@@ -133,7 +133,7 @@ def load(path: str | os.PathLike, format: str | FormatPlugin | None = None, *, u
     if not fmt.can_read:
         raise UsageError(f"format {fmt.name} cannot be read")
     options = reader_options(fmt, options, path)
-    data = _guarded(path, lambda: fmt.read(path, **options))
+    data = _guarded(path, lambda: _read(fmt, path, options), fmt)
     if units:
         set_units(data, units)
     data.meta.setdefault("source_format", fmt.name)
@@ -147,12 +147,17 @@ def info(path: str | os.PathLike, format: str | FormatPlugin | None = None, **op
     fmt = _resolve(path, format)
     if options:
         options = reader_options(fmt, options, path)
-        meta = _guarded(path, lambda: ClipInfo.of(fmt.read(path, **options), fmt.name, path))
+        meta = _guarded(path, lambda: ClipInfo.of(_read(fmt, path, options), fmt.name, path), fmt)
     else:
-        meta = _guarded(path, lambda: fmt.read_info(path))
+        meta = _guarded(path, lambda: _returned(fmt.read_info(path), ClipInfo, fmt, "read_info", path),
+                        fmt, "read_info")
     meta.path = os.fspath(path)
     meta.size_bytes = os.path.getsize(path)
     return meta
+
+
+def _read(fmt: FormatPlugin, path, options: dict) -> Motion | Markers:
+    return _returned(fmt.read(path, **options), (Motion, Markers), fmt, "read", path)
 
 
 _KINDS = {float: "a number", int: "an integer", Path: "a file path", str: "text"}
@@ -182,17 +187,28 @@ def reader_options(fmt: FormatPlugin, options: dict, path=None) -> dict:
     return out
 
 
-def _guarded(path, fn):
-    """Run a reader, turning stray exceptions into a FormatError (a reader bug or a file it
-    did not foresee) so a user never sees a traceback for a bad file."""
+# What a built-in reader may meet in a file it did not foresee: reported as the file's error.
+_FILE_ERRORS = (MemoryError, RecursionError, ValueError, IndexError, KeyError, TypeError,
+                UnicodeError, OverflowError, EOFError, OSError)
+
+
+def _guarded(path, fn, fmt: FormatPlugin | None = None, method: str = "read"):
+    """Run a reader, turning stray exceptions into one line so a user never sees a
+    traceback for a bad file: a FormatError for a built-in's (a reader bug or a file it did
+    not foresee), a PluginError naming the plugin for an installed plugin's (any exception,
+    its AttributeError too). MocaptermErrors pass as they are."""
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", MocaptermWarning)
             result = fn()
     except MocaptermError:
         raise
-    except (MemoryError, RecursionError, ValueError, IndexError, KeyError, TypeError,
-            UnicodeError, OverflowError, EOFError, OSError) as exc:
+    except Exception as exc:
+        plugin = _installed_plugin(fmt)
+        if plugin is not None:
+            raise _plugin_failed(plugin, fmt, method, path, exc) from exc
+        if not isinstance(exc, _FILE_ERRORS):
+            raise
         raise FormatError(path, f"cannot be read ({type(exc).__name__}: {exc})") from exc
     msgs = [str(w.message) for w in caught if issubclass(w.category, MocaptermWarning)]
     for w in caught:   # let the caller see them too, once, pointing at its own call
@@ -208,6 +224,43 @@ def _guarded(path, fn):
         elif isinstance(result, ClipInfo):
             result.warnings += [m for m in msgs if m not in result.warnings]
     return result
+
+
+def _installed_plugin(fmt: FormatPlugin | None) -> str | None:
+    """The name of the installed (not built-in) plugin that registered ``fmt``; None for a
+    built-in or an object registered by no plugin (a caller's own, passed to load)."""
+    entry = next((e for e in formats().entries if e.obj is fmt), None) if fmt is not None else None
+    return entry.plugin if entry is not None and not entry.builtin else None
+
+
+def _plugin_failed(plugin: str, fmt: FormatPlugin, method: str, path, exc: Exception) -> PluginError:
+    text = " ".join(str(exc).split())
+    what = f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+    return PluginError(f"{path}: plugin {plugin} failed in the {method} of its format {fmt.name} ({what})")
+
+
+def _returned(result, expected: type | tuple, fmt: FormatPlugin, method: str, path):
+    """``result`` if a format's method returned what its contract says, else one line
+    naming the plugin (a read_info returning None would fail later, far from its cause)."""
+    if isinstance(result, expected):
+        return result
+    names = " or ".join(t.__name__ for t in (expected if isinstance(expected, tuple) else (expected,)))
+    plugin = _installed_plugin(fmt) or "builtin"
+    raise PluginError(f"{path}: plugin {plugin}: the {method} of its format {fmt.name} returned "
+                      f"{type(result).__name__}, expected {names}")
+
+
+def _written(fmt: FormatPlugin, path, write) -> None:
+    """Run a format's write; an installed plugin's stray exception is one line naming it."""
+    try:
+        write()
+    except MocaptermError:
+        raise
+    except Exception as exc:
+        plugin = _installed_plugin(fmt)
+        if plugin is None:
+            raise
+        raise _plugin_failed(plugin, fmt, "write", path, exc) from exc
 
 
 def set_units(data: Motion | Markers, unit: str) -> None:
@@ -240,7 +293,7 @@ def save(data: Motion | Markers, path: str | os.PathLike, format: str | FormatPl
         raise UsageError(f"{path}: format {fmt.name} does not write {kind} data{hint}")
     with atomic_output(path) as tmp:
         try:
-            fmt.write(data, tmp, **options)
+            _written(fmt, path, lambda: fmt.write(data, tmp, **options))
         except FormatError as exc:   # the writer saw the temporary name; the user knows the target
             if exc.path != os.fspath(tmp):
                 raise

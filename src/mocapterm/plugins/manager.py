@@ -12,9 +12,11 @@ then the built-ins; then the other plugins by name. See docs/plugins.md.
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import os
 import re
+import sys
 import traceback
 from dataclasses import dataclass, field
 
@@ -106,7 +108,8 @@ class Plugins:
     # --- loading ---------------------------------------------------------------------------
     def _register(self, info: PluginInfo, load) -> None:
         try:
-            obj = load()
+            with _prints_to_stderr():
+                obj = load()
             self.pm.register(obj, name=info.name)
         except Exception as exc:  # a broken plugin must not stop the program
             self.fail(info.name, "import", exc)
@@ -169,7 +172,8 @@ class Plugins:
         failed = set()
         for impl in sorted(caller.get_hookimpls(), key=lambda i: self.rank(i.plugin_name)):
             try:
-                impl.function(**make_kwargs(impl.plugin_name))
+                with _prints_to_stderr():
+                    impl.function(**make_kwargs(impl.plugin_name))
             except Exception as exc:
                 self.fail(impl.plugin_name, hook_name, exc)
                 failed.add(impl.plugin_name)
@@ -186,7 +190,8 @@ class Plugins:
             groups = {id(g): (g, dict(g.commands))
                       for g in [cli] + [c for _, _, c in before.values() if hasattr(c, "commands")]}
             try:
-                impl.function(cli=cli)
+                with _prints_to_stderr():
+                    impl.function(cli=cli)
             except Exception as exc:
                 self.fail(impl.plugin_name, "register_commands", exc)
                 _restore(groups)
@@ -205,6 +210,12 @@ class Plugins:
                     group.commands[name] = command
             if impl.plugin_name in self.infos:
                 self.infos[impl.plugin_name].commands += added
+
+
+def _prints_to_stderr():
+    """Around plugin code (its import, its hooks): what it prints goes to standard error,
+    since standard output carries the commands' --json output and must stay clean."""
+    return contextlib.redirect_stdout(sys.stderr)
 
 
 def _command_tree(group, prefix: str = "") -> dict[str, tuple]:
