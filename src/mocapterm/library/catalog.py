@@ -20,6 +20,7 @@ CATALOG_DIR = ".mocapterm"
 CATALOG_NAME = "catalog.sqlite"
 CATALOG_ENV = "MOCAPTERM_CATALOG"
 SCHEMA_VERSION = 1
+MAX_TAG_LENGTH = 100     # a tag is a word to search by, not a place to store text
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT);
@@ -116,6 +117,13 @@ def normalize_tag(tag: str) -> str:
     tag = tag.strip().lower()
     if not tag or any(c.isspace() or c in ',"' for c in tag):
         raise UsageError(f"bad tag {tag!r}: a tag is one word (no spaces, commas or quotes)")
+    return tag
+
+
+def _bounded_tag(tag: str) -> str:
+    if len(tag) > MAX_TAG_LENGTH:
+        raise UsageError(f"tag {tag[:20]}... is {len(tag)} characters long, more than "
+                         f"{MAX_TAG_LENGTH}")
     return tag
 
 
@@ -314,7 +322,7 @@ class Catalog:
         return clip
 
     def change_tags(self, rels: list[str], add=(), remove=()) -> dict[str, list[str]]:
-        add = [normalize_tag(t) for t in add]
+        add = [_bounded_tag(normalize_tag(t)) for t in add]
         remove = {normalize_tag(t) for t in remove}
         out = {}
         with self.db:

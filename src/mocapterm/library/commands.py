@@ -104,25 +104,49 @@ def search(query, catalog, archive, limit, as_json):
 
 
 def _print_clips(clips):
-    from rich.console import Console
-    from rich.table import Table
-    from .columns import format_duration, format_size
-    table = Table(show_edge=False, header_style="bold")
-    for col, just in (("path", "left"), ("format", "left"), ("frames", "right"), ("fps", "right"),
-                      ("duration", "right"), ("joints", "right"), ("size", "right"), ("tags", "left")):
-        table.add_column(col, justify=just)
-    for c in clips:
-        count = c.joints if c.kind == "skeleton" else c.markers
-        table.add_row(c.path, "[red]error[/red]" if c.error else (c.format or ""), _text(c.frames),
-                      "" if c.fps is None else f"{c.fps:g}", format_duration(c.duration),
-                      _text(count), format_size(c.size), " ".join(c.tags))
-    console = Console()
-    console.print(table)
-    console.print(f"{len(clips)} clips", style="dim", highlight=False)
+    """The clips as a table: on a terminal fitted to its width (long paths keep their
+    end), bold header and errors in red; piped, plain aligned lines with whole values.
+    Linear in the rows (a few milliseconds for thousands)."""
+    import shutil
+    from .columns import fit_columns, format_duration, format_size
+    stream = click.get_text_stream("stdout")
+    tty = stream.isatty()
+    header = ["path", "format", "frames", "fps", "duration", "joints", "size", "tags"]
+    rows = [[c.path, "error" if c.error else (c.format or ""), _text(c.frames),
+             "" if c.fps is None else f"{c.fps:g}", format_duration(c.duration),
+             _text(c.joints if c.kind == "skeleton" else c.markers), format_size(c.size),
+             " ".join(c.tags)] for c in clips]
+    width = shutil.get_terminal_size().columns if tty else None
+    table = fit_columns(header, rows, right=frozenset({2, 3, 4, 5, 6}), width=width,
+                        shrink=((7, 16), (0, 24), (7, 4), (0, 4)), keep_end=frozenset({0}))
+    lines = []
+    for k, cells in enumerate(table):
+        if tty and k and clips[k - 1].error:
+            cells[1] = click.style(cells[1], fg="red")
+        line = "  ".join(cells).rstrip()
+        lines.append(click.style(line, bold=True) if tty and k == 0 else line)
+    footer = f"{len(clips)} clips"
+    lines.append(click.style(footer, dim=True) if tty else footer)
+    click.echo("\n".join(lines))
 
 
 def _text(value) -> str:
     return "" if value is None else str(value)
+
+
+def _refuse_unusable(paths) -> None:
+    """One line for a path the system cannot even look up (a name too long, a file used as
+    a folder); a missing file is fine: its clip may be catalogued still."""
+    import os
+    from ..errors import UsageError
+    from .columns import shortened
+    for p in paths:
+        try:
+            os.stat(p)
+        except FileNotFoundError:
+            continue
+        except OSError as exc:
+            raise UsageError(f"{shortened(str(p))}: {exc.strerror or exc}") from None
 
 
 def _targets(cat, paths) -> list[str]:
@@ -151,6 +175,7 @@ def tag(paths, add, remove, catalog, as_json):
     """Add or remove tags on catalogued clips (a folder means every clip under it);
     without --add or --remove, print their tags."""
     from .catalog import open_catalog
+    _refuse_unusable(paths)
     with open_catalog(catalog, paths[0]) as cat:
         result = cat.change_tags(_targets(cat, paths), add, remove)
     if as_json:
@@ -171,6 +196,7 @@ def note(path, text, clear, catalog):
     from .catalog import open_catalog
     if clear and text is not None:   # which one was meant cannot be guessed
         raise UsageError("note: give TEXT or --clear, not both")
+    _refuse_unusable([path])
     with open_catalog(catalog, path) as cat:
         rel = cat.relative(path)
         if clear or text is not None:

@@ -15,6 +15,9 @@ and filters, all ANDed.
   ``sort:FIELD`` or ``sort:-FIELD`` (descending).
 
 Any filter takes a leading ``-`` to negate it. Bad syntax raises UsageError saying where.
+A term given twice counts once; a query of more than MAX_TERMS terms (a filter's ``a,b``
+values each count) or MAX_QUERY_CHARS characters is refused, since the full-text index's
+work grows faster than the number of terms.
 """
 
 from __future__ import annotations
@@ -44,6 +47,9 @@ _TIME_UNITS = {"": 1, "s": 1, "m": 60, "min": 60, "h": 3600}
 _NUMBER = re.compile(r"^([0-9]*\.?[0-9]+(?:e[+-]?[0-9]+)?)\s*([a-z]*)$", re.I)
 _OPS = (">=", "<=", "!=", ">", "<", "=")
 _TOKEN = re.compile(r'\s*(-?)(?:([A-Za-z_]+):)?("(?:[^"]|"")*"?|[^\s"]*)')
+_BLANK_TO_END = re.compile(r"\s*\Z")
+MAX_TERMS = 64
+MAX_QUERY_CHARS = 4096
 
 
 @dataclass
@@ -69,7 +75,7 @@ class Query:
 def tokenize(text: str) -> list[Term]:
     terms, pos = [], 0
     while pos < len(text):
-        if text[pos:].strip() == "":
+        if _BLANK_TO_END.match(text, pos):   # (no copy of the rest: linear in the text)
             break
         m = _TOKEN.match(text, pos)
         if not m or m.end() == pos:
@@ -93,7 +99,34 @@ def tokenize(text: str) -> list[Term]:
 
 
 def parse_query(text: str) -> Query:
-    return Query(text, tokenize(text or ""))
+    text = text or ""
+    if len(text) > MAX_QUERY_CHARS:
+        raise UsageError(f"search: the query is {len(text)} characters long, more than "
+                         f"{MAX_QUERY_CHARS}")
+    terms = _distinct(tokenize(text))
+    count = sum(_weight(t) for t in terms)
+    if count > MAX_TERMS:
+        raise UsageError(f"search: the query has {count} terms, more than {MAX_TERMS} "
+                         "(a filter's values a,b,c count one each)")
+    return Query(text, terms)
+
+
+def _distinct(terms: list[Term]) -> list[Term]:
+    """The terms without repeats (the first kept): a repeated term asks nothing more."""
+    seen, out = set(), []
+    for t in terms:
+        key = (t.negate, t.key, t.value, t.quoted)
+        if key not in seen:
+            seen.add(key)
+            out.append(t)
+    return out
+
+
+def _weight(term: Term) -> int:
+    """What a term costs the query: one, or one a value for ``tag:a,b,c`` and the like."""
+    if term.key in EXACT or term.key == "tag":
+        return term.value.count(",") + 1
+    return 1
 
 
 class _Compiler:
