@@ -34,6 +34,7 @@ def csv_entry(report: dict):
 csv_site = installed_site_fixture(PLUGIN)
 
 
+@pytest.mark.slow
 def test_install_see_convert_and_back_then_uninstall(tmp_path, corpus):
     before = distributions()
     assert "mocapterm-csv" not in before, "uninstall mocapterm-csv from the test environment first"
@@ -71,6 +72,7 @@ def test_install_see_convert_and_back_then_uninstall(tmp_path, corpus):
     assert distributions() == before
 
 
+@pytest.mark.slow
 def test_the_kit_passes_on_csv_files_of_the_corpus(csv_site, corpus, tmp_path):
     sources = ["rest.bvh", "walk-cycle.bvh", "Brekel_03_11_2016_15_47_42_body1.bvh", "samba_dancing.bvh"]
     sys.path.insert(0, str(csv_site))
@@ -91,6 +93,7 @@ def test_the_kit_passes_on_csv_files_of_the_corpus(csv_site, corpus, tmp_path):
     assert "csv" not in io.formats()
 
 
+@pytest.mark.slow
 def test_the_plugins_own_tests_pass_when_installed(csv_site):
     done = run_plugin_tests(csv_site, PLUGIN)
     assert done.returncode == 0, done.stdout[-3000:]

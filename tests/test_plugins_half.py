@@ -24,6 +24,7 @@ def half_entry(report: dict):
 half_site = installed_site_fixture(PLUGIN)
 
 
+@pytest.mark.slow
 def test_installed_it_is_listed_and_compresses_within_its_bound(half_site, corpus, tmp_path):
     assert half_entry(json.loads(run_cli("plugins", "--json").stdout)) is None
     report = json.loads(run_cli("plugins", "--json", pythonpath=[half_site]).stdout)
@@ -45,6 +46,7 @@ def test_installed_it_is_listed_and_compresses_within_its_bound(half_site, corpu
     assert 0 < err_cm < 0.05 + 1e-3
 
 
+@pytest.mark.slow
 def test_the_plugins_own_tests_pass_when_installed(half_site):
     done = run_plugin_tests(half_site, PLUGIN)
     assert done.returncode == 0, done.stdout[-3000:]

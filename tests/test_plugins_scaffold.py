@@ -60,6 +60,7 @@ def test_new_never_overwrites(tmp_path):
     assert again.exit_code == 1 and "already exists" in again.output
 
 
+@pytest.mark.slow
 def test_generated_plugins_install_and_pass_the_kit(tmp_path):
     """The issue's test: generate, pip install, see it, run its tests: no edits."""
     for kind in KINDS:

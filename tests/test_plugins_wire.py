@@ -21,6 +21,7 @@ def wire_entry(report: dict):
 wire_site = installed_site_fixture(PLUGIN)
 
 
+@pytest.mark.slow
 def test_installed_it_is_listed_and_previews_a_corpus_file(wire_site, corpus, tmp_path):
     assert wire_entry(json.loads(run_cli("plugins", "--json").stdout)) is None
     report = json.loads(run_cli("plugins", "--json", pythonpath=[wire_site]).stdout)
@@ -49,6 +50,7 @@ def test_without_it_asking_for_it_is_a_one_line_error(tmp_path, corpus):
     assert done.returncode == 1 and "wire" in done.stderr and "Traceback" not in done.stderr
 
 
+@pytest.mark.slow
 def test_the_plugins_own_tests_pass_when_installed(wire_site):
     done = run_plugin_tests(wire_site, PLUGIN)
     assert done.returncode == 0, done.stdout[-3000:]

@@ -38,6 +38,7 @@ async def test_library_lists_the_archive(archive):
         assert app.focused is table(app)
 
 
+@pytest.mark.slow
 async def test_filter_as_you_type_with_the_search_syntax(archive):
     app = MocaptermApp(archive, scan_on_start=False)
     async with app.run_test(size=(80, 24)) as pilot:
@@ -113,6 +114,7 @@ async def test_enter_plays_the_clip_in_the_preview(archive):
         assert app.focused is table(app)
 
 
+@pytest.mark.slow
 async def test_edit_tags_and_note(archive):
     app = MocaptermApp(archive, scan_on_start=False)
     async with app.run_test(size=(80, 24)) as pilot:

@@ -85,6 +85,7 @@ def with_codecs(monkeypatch, runner=fake_report):
     monkeypatch.setattr(compression, "report_exporters", lambda: FAKE_WRITERS)
 
 
+@pytest.mark.slow
 async def test_report_runs_and_exports(archive, monkeypatch):
     with_codecs(monkeypatch)
     app = MocaptermApp(archive, scan_on_start=False)
@@ -176,6 +177,7 @@ def fake_make(a, b, candidate, method="crossfade"):
     return joined, SimpleNamespace(window=(i, i + 1), metrics={"seam_jerk_ratio": 1.25, "method": method})
 
 
+@pytest.mark.slow
 async def test_transition_finds_previews_and_saves(archive, monkeypatch):
     monkeypatch.setattr(transition, "transition_functions", lambda: (fake_find, fake_make))
     app = MocaptermApp(archive, scan_on_start=False)
@@ -237,6 +239,7 @@ async def test_help_lists_every_binding(archive):
         assert not isinstance(app.screen, HelpScreen)
 
 
+@pytest.mark.slow
 async def test_command_palette_reaches_the_screens(archive):
     app = MocaptermApp(archive, scan_on_start=False)
     async with app.run_test(size=(80, 24)) as pilot:
@@ -249,6 +252,7 @@ async def test_command_palette_reaches_the_screens(archive):
         assert app.current_mode == "plugins"
 
 
+@pytest.mark.slow
 async def test_report_with_the_installed_codecs(archive):
     """The real codecs plugin: thesis on a sample clip, exports by its writers, an .mcz."""
     from mocapterm.tui.integrations import Missing, codecs
@@ -286,6 +290,7 @@ async def test_report_with_the_installed_codecs(archive):
         assert "no chosen codec has a parameter no_such" in text_of(screen.query_one("#comp-state"))
 
 
+@pytest.mark.slow
 async def test_transition_with_the_installed_synthesis(archive):
     """The real synthesis plugin: candidates between the two samples (one CMU skeleton),
     the seam played from just before the transition, the result saved and read back."""

@@ -18,6 +18,8 @@ import pytest
 
 from .tui_helpers import SAMPLE_DATA
 
+pytestmark = pytest.mark.slow    # drives the program in tmux
+
 TMUX = shutil.which("tmux")
 
 

@@ -12,6 +12,8 @@ import pytest
 
 from ..conftest import ROOT, SAMPLE_DATA
 
+pytestmark = pytest.mark.slow    # drives the program in tmux
+
 COUNTER = re.compile(r"([\u25b6\u2016]) frame (\d+)/(\d+)")
 
 
