@@ -116,6 +116,7 @@ def test_plugins_json_lists_builtins_and_what_they_register():
     assert data["failures"] == []
 
 
+@pytest.mark.corpus
 def test_a_path_runs_the_default_command(tmp_path, monkeypatch):
     from mocapterm import cli as cli_module
     from mocapterm.cli import MocaptermGroup
@@ -158,6 +159,7 @@ def test_an_output_that_cannot_be_created_is_one_error_line(tmp_path, monkeypatc
     assert (res.exit_code, res.output) == (1, f"error: {tmp_path / 'x.bvh'}: cannot write here: Permission denied\n")
 
 
+@pytest.mark.corpus
 def test_an_unknown_unit_is_one_error_line():
     res = run("info", REST, "--units", "parsecs")
     assert res.exit_code == 1 and res.output.startswith("error: unknown length unit 'parsecs' (expected one of m,")

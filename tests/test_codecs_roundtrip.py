@@ -44,6 +44,7 @@ def test_all_three_codecs_are_registered():
     assert {"vbr", "thesis", "lossless"} <= set(codec_names())
 
 
+@pytest.mark.corpus
 @pytest.mark.parametrize("path,motion", BVH, ids=[p.name for p, _ in BVH])
 def test_vbr_stays_within_its_bound_on_bvh(path, motion):
     m = motion.slice(0, QUICK_FRAMES)
@@ -97,6 +98,7 @@ def test_vbr_keeps_scale_tracks(corpus):
     assert metrics.object_space_error(m, dec).max() <= 0.01
 
 
+@pytest.mark.corpus
 @pytest.mark.parametrize("path,motion", BVH[::3], ids=[p.name for p, _ in BVH[::3]])
 def test_lossless_is_bit_exact_float32(path, motion):
     m = motion.slice(0, 300)

@@ -34,6 +34,7 @@ EXPECTED = {
 }
 
 
+@pytest.mark.corpus
 def test_the_corpus_is_here():
     assert len(BVH_FILES) >= 20, f"expected the BVH corpus in {CORPUS}"
 

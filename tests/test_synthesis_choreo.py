@@ -81,6 +81,7 @@ def test_tempo_puts_every_seam_on_a_beat(tmp_path):
         assert abs(middle / beat - round(middle / beat)) * beat <= 1.0
 
 
+@pytest.mark.corpus
 def test_plans_name_relative_paths_from_their_folder(tmp_path):
     (tmp_path / "sub").mkdir()
     rel = "../" * len((tmp_path / "sub").parts) + str(BVH / BANDAI[0]).lstrip("/")
@@ -172,6 +173,7 @@ def plan_mutations(raw: str, rng: random.Random):
     yield b.decode("ascii", "replace")
 
 
+@pytest.mark.corpus
 def test_fuzzed_plans_raise_only_project_errors(tmp_path):
     raw = plan_text(BANDAI[0], f'path = "{BVH / BANDAI[1]}"\nin = "auto"\nout = "auto"',
                     options='method = "crossfade"\nwindow = "0.3s"\ntempo = 100')
