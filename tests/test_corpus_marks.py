@@ -29,8 +29,8 @@ def _corpus_names(tree: ast.Module) -> set[str]:
                 continue
             if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
                 targets, used = {node.name}, _names(node)
-                if any(_is_fixture(d) for d in node.decorator_list):
-                    continue     # a fixture: a test that uses it says so by its argument
+                if any(_is_fixture(d) for d in node.decorator_list) and _takes_corpus(node):
+                    continue     # the tests that use it get the corpus fixture through it
             elif isinstance(node, (ast.Assign, ast.AnnAssign)):
                 targets = {t.id for t in getattr(node, "targets", [getattr(node, "target", None)])
                            if isinstance(t, ast.Name)}
@@ -41,6 +41,10 @@ def _corpus_names(tree: ast.Module) -> set[str]:
                 found |= targets
                 changed = True
     return found
+
+
+def _takes_corpus(fn: ast.FunctionDef) -> bool:
+    return "corpus" in {a.arg for a in fn.args.args}
 
 
 def _is_fixture(decorator: ast.AST) -> bool:
@@ -71,7 +75,8 @@ def undeclared_corpus_tests(source: str) -> list[str]:
     for fn in tree.body:
         if not (isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)) and fn.name.startswith("test_")):
             continue
-        if _names(fn) & reach and not _declares_corpus(fn, tree, on_corpus):
+        args = {a.arg for a in fn.args.args}
+        if (_names(fn) | args) & reach and not _declares_corpus(fn, tree, on_corpus):
             out.append(fn.name)
     return out
 
@@ -95,6 +100,11 @@ def helper():
 @pytest.fixture
 def amc(corpus):
     return corpus / "a.amc"
+@pytest.fixture(scope="module")
+def loaded():
+    return [p.read_bytes() for p in FILES]
+def test_through_a_fixture(loaded):
+    pass
 def test_direct():
     CORPUS.is_dir()
 @pytest.mark.parametrize("path", FILES)
@@ -112,4 +122,5 @@ def test_fixture_on_corpus(amc):
 def test_alone():
     pass
 '''
-    assert undeclared_corpus_tests(source) == ["test_direct", "test_parametrized", "test_through_a_helper"]
+    assert undeclared_corpus_tests(source) == ["test_through_a_fixture", "test_direct",
+                                               "test_parametrized", "test_through_a_helper"]

@@ -19,7 +19,7 @@ BANDAI = corpus_files("bvh", "bandai_*.bvh")
 
 
 @pytest.fixture(scope="module")
-def built(tmp_path_factory):
+def built(corpus, tmp_path_factory):
     clips = [mocapterm.load(p) for p in BANDAI]
     g = G.build_graph(clips, [str(p) for p in BANDAI], threshold_cm=30.0)
     path = tmp_path_factory.mktemp("graph") / "bandai.graph.json"

@@ -79,7 +79,10 @@ def _forward_numpy(parents, rotations, translations, scales):
 
 
 def _joint_major(a: np.ndarray, n_joints: int, c: int) -> np.ndarray:
-    return np.ascontiguousarray(np.asarray(a, dtype=np.float64).reshape(-1, n_joints, c).transpose(1, 2, 0))
+    """A joint-major copy, always a copy: the numpy path writes into it level by level, and
+    ascontiguousarray would hand back the caller's own array where it is already laid out
+    so (one frame), which the pass would then overwrite."""
+    return np.asarray(a, dtype=np.float64).reshape(-1, n_joints, c).transpose(1, 2, 0).copy()
 
 
 def _mul_jm(a: np.ndarray, b: np.ndarray) -> np.ndarray:
