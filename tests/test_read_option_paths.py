@@ -15,7 +15,10 @@ import pytest
 
 TIMEOUT = 30
 ZERO = "/dev/zero"
-MEMORY = 2 << 30    # a regression reading the zero device stops here, not at the machine's end
+MEMORY = 4 << 30    # a regression reading the zero device stops here, not at the machine's end
+# One BLAS thread: each reserves address space, which on a many-core machine would count
+# against the limit before anything is read.
+ENV = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
 def _limit_memory():
@@ -39,7 +42,8 @@ def fifo(tmp_path):
 
 def mocapterm(*args, cwd=None) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "mocapterm", *map(str, args)], cwd=cwd,
-                          capture_output=True, text=True, timeout=TIMEOUT, preexec_fn=_limit_memory)
+                          capture_output=True, text=True, timeout=TIMEOUT, preexec_fn=_limit_memory,
+                          env=ENV)
 
 
 def assert_one_line_refusal(proc, path, what: str):
@@ -80,7 +84,7 @@ def test_the_library_refuses_a_special_file_as_asf(amc, fifo, special):
             print(exc)
     """)
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=TIMEOUT,
-                          preexec_fn=_limit_memory)
+                          preexec_fn=_limit_memory, env=ENV)
     assert proc.returncode == 0, proc.stderr
     assert "read option asf" in proc.stdout and "expected a regular file" in proc.stdout
 
