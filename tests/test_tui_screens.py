@@ -89,6 +89,7 @@ def with_codecs(monkeypatch, runner=fake_report):
     monkeypatch.setattr(compression, "EXPORTERS", FAKE_WRITERS)
 
 
+@pytest.mark.slow
 async def test_report_runs_and_exports(archive, monkeypatch):
     with_codecs(monkeypatch)
     app = MocaptermApp(archive, scan_on_start=False)
@@ -175,6 +176,7 @@ def with_fake_synthesis(monkeypatch):
     monkeypatch.setattr(transition, "make_transition", fake_make)
 
 
+@pytest.mark.slow
 async def test_transition_finds_previews_and_saves(archive, monkeypatch):
     with_fake_synthesis(monkeypatch)
     app = MocaptermApp(archive, scan_on_start=False)
@@ -225,6 +227,7 @@ async def test_help_lists_every_binding(archive):
         assert not isinstance(app.screen, HelpScreen)
 
 
+@pytest.mark.slow
 async def test_command_palette_reaches_the_screens(archive):
     app = MocaptermApp(archive, scan_on_start=False)
     async with app.run_test(size=(80, 24)) as pilot:
@@ -237,6 +240,7 @@ async def test_command_palette_reaches_the_screens(archive):
         assert app.current_mode == "plugins"
 
 
+@pytest.mark.slow
 async def test_report_with_the_installed_codecs(archive):
     """The real codecs plugin: thesis on a sample clip, exports by its writers, an .mcz."""
     app = MocaptermApp(archive, scan_on_start=False)
@@ -272,6 +276,7 @@ async def test_report_with_the_installed_codecs(archive):
         assert "no codec of thesis takes no_such" in text_of(screen.query_one("#comp-state"))
 
 
+@pytest.mark.slow
 async def test_transition_with_the_installed_synthesis(archive):
     """The real synthesis plugin: candidates between the two samples (one CMU skeleton),
     the seam played from just before the transition, the result saved and read back."""
