@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import random
 import struct
 import zlib
@@ -11,7 +10,7 @@ import numpy as np
 import pytest
 
 import mocapterm
-from mocapterm.codecs import container, metrics
+from mocapterm.codecs import container, mcz_dictionary, metrics
 from mocapterm.errors import FormatError, MocaptermError
 
 
@@ -29,8 +28,8 @@ def mcz(clip, tmp_path_factory):
 
 def test_round_trip_and_header(mcz, clip):
     f = container.McZFile(mcz)
-    assert f.header["codec"] == "vbr" and f.header["params"]["chunk_frames"] == 32
-    assert f.header["source"]["name"] == "13_07.acl.sjson" and len(f.header["source"]["sha256"]) == 64
+    assert f.version == 2 and f.header.codec == "vbr" and f.header.params["chunk_frames"] == 32
+    assert f.header.source["name"] == "13_07.acl.sjson" and len(f.header.source["sha256"]) == 64
     assert len(f.entries) == 5
     m = mocapterm.load(mcz)
     assert m.skeleton.names == clip.skeleton.names and m.fps == clip.fps
@@ -101,27 +100,46 @@ def test_bit_flips_name_the_damaged_part(mcz, tmp_path):
 
 
 def _with_header(data: bytes, edit) -> bytes:
-    """The file with its header JSON edited and its checksum made right again."""
-    magic, version, flags, n, _crc = struct.unpack_from("<4sHHII", data)
-    head = json.loads(zlib.decompress(data[16:16 + n]))
-    edit(head)
-    new = zlib.compress(json.dumps(head).encode())
-    return struct.pack("<4sHHII", magic, version, flags, len(new), zlib.crc32(new)) + new + data[16 + n:]
+    """The file with its parsed header edited (``edit(header)``) and written back with
+    valid checksums (the chunk and codec bytes unchanged)."""
+    from mocapterm.codecs.mcz_header import read_header, write_header
+    _magic, _version, dict_id, _flags, stored, raw, _crc = struct.unpack_from("<4sHBBIII", data)
+    inflate = zlib.decompressobj(zdict=mcz_dictionary.dictionary(dict_id))
+    h = read_header(inflate.decompress(data[20:20 + stored]))
+    edit(h)
+    new = write_header(h.clip, h.codec, h.params, h.source, (h.codec_data_size, h.codec_data_crc),
+                       h.chunks, h.derived_offsets)
+    return container.preamble_and_header(new) + data[20 + stored:]
 
 
 def test_huge_declared_sizes_are_refused_before_allocating(mcz, tmp_path):
     data = mcz.read_bytes()
     huge_header = data[:8] + struct.pack("<I", 2 ** 31) + data[12:]
     _expect_clear_error(tmp_path / "h.mcz", huge_header, "header declares")
-    _expect_clear_error(tmp_path / "i.mcz", _with_header(data, lambda h: h.update(n_frames=10 ** 12)),
-                        "more than a clip may hold")
-    _expect_clear_error(tmp_path / "j.mcz", _with_header(data, lambda h: h.update(n_chunks=10 ** 9)),
-                        "chunk table")
+    inflated = data[:12] + struct.pack("<I", 2 ** 31) + data[16:]
+    _expect_clear_error(tmp_path / "h2.mcz", inflated, "more than zlib can give")
+    _expect_clear_error(tmp_path / "i.mcz", _with_header(data, lambda h: setattr(h.clip, "n_frames", 10 ** 12)),
+                        "more than a clip may hold", "header says")
     _expect_clear_error(tmp_path / "k.mcz",
-                        _with_header(data, lambda h: h["codec_data"].update(size=10 ** 10)), "codec data")
+                        _with_header(data, lambda h: setattr(h, "codec_data_size", 10 ** 10)), "truncated")
+
+
+def _one_chunk_claiming(data: bytes, frames: int) -> bytes:
+    def edit(h):
+        h.clip.n_frames = frames
+        h.chunks = [(frames, sum(c[1] for c in h.chunks), 0)]
+    return _with_header(data, edit)
+
+
+def test_a_chunk_claiming_1e8_frames_is_refused_in_one_line(mcz, tmp_path):
+    _expect_clear_error(tmp_path / "c.mcz", _one_chunk_claiming(mcz.read_bytes(), 10 ** 8 // 44),
+                        "joint-frames a chunk may hold")
 
 
 def test_a_lying_chunk_table_is_caught(mcz, tmp_path):
     data = mcz.read_bytes()
-    _expect_clear_error(tmp_path / "l.mcz", _with_header(data, lambda h: h.update(n_frames=h["n_frames"] + 1)),
+    _expect_clear_error(tmp_path / "l.mcz", _with_header(data, lambda h: setattr(h.clip, "n_frames", h.clip.n_frames + 1)),
                         "header says")
+    more = lambda h: setattr(h, "chunks", h.chunks[:-1] + [(h.chunks[-1][0], h.chunks[-1][1] + 1, h.chunks[-1][2])])
+    _expect_clear_error(tmp_path / "m.mcz", _with_header(data, more), "truncated")
+    _expect_clear_error(tmp_path / "n.mcz", data + b"\0", "trailing bytes")

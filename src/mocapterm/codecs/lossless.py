@@ -19,7 +19,8 @@ from ..plugins import hookimpl
 from .base import Codec, Encoded, Parameter, check_frames, split_frames
 
 _LZMA_FILTERS = [{"id": lzma.FILTER_LZMA2, "preset": 9}]
-MAX_CHUNK_BYTES = 1 << 31
+MAX_CHUNK_BYTES = 1 << 28
+ZLIB_MAX_RATIO = 1032          # deflate's largest expansion: 258 bytes from 2 bits
 
 
 def _compress(raw: bytes, method: str) -> bytes:
@@ -43,6 +44,21 @@ def _decompress(data: bytes, method: str, expected: int) -> bytes:
     if not d.eof:   # all the bytes, but the stream's end (and, for zlib, its checksum) is cut off
         raise CodecError("lossless chunk is truncated: the compressed stream does not end")
     return raw
+
+
+def _check_declared(n: int, cols: int, data: bytes, params: dict) -> None:
+    """A chunk's declared frames against what it may hold, before anything is inflated: at
+    most the chunk_frames it was written with, at most MAX_CHUNK_BYTES of float32, and (zlib)
+    at most what deflate can expand its bytes to."""
+    expected = n * cols * 4
+    if n > params["chunk_frames"]:
+        raise CodecError(f"lossless chunk declares {n} frames, more than the {params['chunk_frames']} "
+                         "frames a chunk was written with")
+    if expected > MAX_CHUNK_BYTES:
+        raise CodecError(f"lossless chunk of {n} frames ({expected} bytes) is larger than a chunk may be")
+    if params["compressor"] == "zlib" and expected > ZLIB_MAX_RATIO * len(data) + 64:
+        raise CodecError(f"lossless chunk declares {expected} bytes, more than its {len(data)} "
+                         "compressed bytes can hold")
 
 
 def _columns(n_joints: int, has_scales: bool) -> int:
@@ -85,15 +101,16 @@ class LosslessCodec(Codec):
         params = self.resolve(params)
         j = header.skeleton.n_joints
         cols = _columns(j, header.has_scales)
-        out = []
         for first, n, data in chunks:
-            if n * cols * 4 > MAX_CHUNK_BYTES:
-                raise CodecError(f"lossless chunk of {n} frames is larger than a chunk may be")
+            _check_declared(n, cols, data, params)
+        values = np.empty((sum(c[1] for c in chunks), cols))
+        at = 0
+        for first, n, data in chunks:       # each chunk straight into the output: no copies
             raw = _decompress(data, params["compressor"], n * cols * 4)
             planes = np.frombuffer(raw, np.uint8).reshape(4, cols, n)
             delta = np.ascontiguousarray(planes.transpose(2, 1, 0)).view(np.uint32)[..., 0]
-            out.append(np.cumsum(delta, axis=0, dtype=np.uint32))
-        values = (np.concatenate(out) if out else np.zeros((0, cols), np.uint32)).view(np.float32).astype(np.float64)
+            values[at:at + n] = np.cumsum(delta, axis=0, dtype=np.uint32).view(np.float32)
+            at += n
         n = values.shape[0]
         rot = values[:, :4 * j].reshape(n, j, 4)
         trans = values[:, 4 * j:7 * j].reshape(n, j, 3)

@@ -116,6 +116,7 @@ class ThesisCodec(Codec):
         span = np.where(hi > lo, hi - lo, 0.0)
         out_rot, out_vec = [], []
         for first, count, data in chunks:
+            _check_declared(first, count, data, header.n_frames, (j + n_vec) * 3, self.resolve(params))
             k = key_frames(first, first + count, header.n_frames)
             r = BitReader(data)
             keys_q = quat.exp(dequantize16(r.fixed(len(k) * j * 3, 16)).reshape(len(k), j, 3) * (np.pi / 2.0))
@@ -130,6 +131,19 @@ class ThesisCodec(Codec):
         trans[:, moving] = vec[:, :moving.size]
         scales = vec[:, moving.size:] if header.has_scales else None
         return check_frames((rot, trans, scales), n, j, "thesis chunk")
+
+
+def _check_declared(first: int, count: int, data: bytes, n_frames: int, values_a_key: int, params: dict) -> None:
+    """A chunk's declared frames against what it may hold, before anything is allocated: at
+    most the chunk_keys it was written with (times the stride), inside the clip, and 16 bits a
+    kept value within its bytes."""
+    most = STRIDE * params["chunk_keys"]
+    if not 0 < count <= most or first + count > n_frames:
+        raise CodecError(f"thesis chunk declares {count} frames from frame {first}; a chunk holds 1 to "
+                         f"{most} frames of the clip's {n_frames}")
+    keys = -(-count // STRIDE) + 1
+    if (keys - 1) * values_a_key * 16 > 8 * len(data):
+        raise CodecError(f"thesis chunk declares {count} frames, more than its {len(data)} bytes can hold")
 
 
 def channel_bytes(motion) -> int:
