@@ -11,6 +11,7 @@ import pytest
 
 import mocapterm
 from mocapterm.codecs import container, mcz_dictionary, metrics
+from mocapterm.codecs.mcz_header import ChunkTable
 from mocapterm.errors import FormatError, MocaptermError
 
 
@@ -127,7 +128,7 @@ def test_huge_declared_sizes_are_refused_before_allocating(mcz, tmp_path):
 def _one_chunk_claiming(data: bytes, frames: int) -> bytes:
     def edit(h):
         h.clip.n_frames = frames
-        h.chunks = [(frames, sum(c[1] for c in h.chunks), 0)]
+        h.chunks = ChunkTable([frames], [h.chunks.sizes.sum()], [0])
     return _with_header(data, edit)
 
 
@@ -140,6 +141,6 @@ def test_a_lying_chunk_table_is_caught(mcz, tmp_path):
     data = mcz.read_bytes()
     _expect_clear_error(tmp_path / "l.mcz", _with_header(data, lambda h: setattr(h.clip, "n_frames", h.clip.n_frames + 1)),
                         "header says")
-    more = lambda h: setattr(h, "chunks", h.chunks[:-1] + [(h.chunks[-1][0], h.chunks[-1][1] + 1, h.chunks[-1][2])])
+    more = lambda h: setattr(h, "chunks", ChunkTable(h.chunks.frames, h.chunks.sizes + 1, h.chunks.crcs))
     _expect_clear_error(tmp_path / "m.mcz", _with_header(data, more), "truncated")
     _expect_clear_error(tmp_path / "n.mcz", data + b"\0", "trailing bytes")

@@ -34,7 +34,7 @@ from ..plugins import hookimpl
 from .base import ClipHeader, Encoded
 from .mcz_binary import HeaderError
 from .mcz_dictionary import DICTIONARY_ID, dictionary
-from .mcz_header import ChunkEntry, Header, read_header, write_header
+from .mcz_header import ChunkTable, Header, read_header, write_header
 from .mcz_v1 import read_v1
 
 MAGIC = b"MCZ\x00"
@@ -103,7 +103,7 @@ def header_bytes(header: ClipHeader, codec: str, params: dict, encoded: Encoded,
                  source: dict | None = None, motion: Motion | None = None) -> bytes:
     """The header of a .mcz file before compression (``motion``: the clip encoded, so values
     its first frame carries are not stored twice)."""
-    chunks = [(int(n), len(c), _crc(c)) for n, c in zip(encoded.chunk_frames, encoded.chunks)]
+    chunks = ChunkTable(encoded.chunk_frames, [len(c) for c in encoded.chunks], [_crc(c) for c in encoded.chunks])
     derived = derived_offsets(header, codec, params, encoded, motion)
     return write_header(header, codec, params, source or {},
                         (len(encoded.codec_data), _crc(encoded.codec_data)), chunks, derived, _first_frame(motion))
@@ -231,21 +231,16 @@ class McZFile:
         except HeaderError as exc:
             raise HeaderError(f"the header is not valid (byte {exc.offset} inflated): {exc}", at) from None
 
-    def _layout_v2(self) -> list[ChunkEntry]:
+    def _layout_v2(self) -> ChunkTable:
         h = self.header
-        sizes = np.array([c[1] for c in h.chunks], np.int64)
-        frames = np.array([c[0] for c in h.chunks], np.int64)
-        end = self.codec_data_at + h.codec_data_size + int(sizes.sum())
+        end = self.codec_data_at + h.codec_data_size + int(h.chunks.sizes.sum())
         if end != self.size:
             what = "truncated" if end > self.size else "trailing bytes"
             raise HeaderError(f"{what}: the header declares {end} bytes of file, the file has {self.size}",
                               min(end, self.size))
-        if np.any(frames == 0):
-            raise HeaderError(f"chunk {int(np.argmax(frames == 0))} declares no frames", _PREAMBLE.size)
-        offsets = self.codec_data_at + h.codec_data_size + np.concatenate([[0], np.cumsum(sizes)[:-1]])
-        firsts = np.concatenate([[0], np.cumsum(frames)[:-1]])
-        return [ChunkEntry(int(o), int(s), int(a), int(n), int(c[2]))
-                for o, s, a, n, c in zip(offsets, sizes, firsts, frames, h.chunks)]
+        if np.any(h.chunks.frames == 0):
+            raise HeaderError(f"chunk {int(np.argmax(h.chunks.frames == 0))} declares no frames", _PREAMBLE.size)
+        return h.chunks.placed(self.codec_data_at + h.codec_data_size)
 
     def _check_sizes(self) -> None:
         """Declared frames against the limits: the clip's and each chunk's joint-frames."""
@@ -253,13 +248,14 @@ class McZFile:
         j = max(clip.skeleton.n_joints, 1)
         if clip.n_frames * j > MAX_JOINT_FRAMES:
             raise HeaderError(f"{clip.n_frames} frames of {j} joints is more than a clip may hold", _PREAMBLE.size)
-        held = sum(e.n_frames for e in self.entries)
+        held = int(self.entries.frames.sum())
         if held != clip.n_frames:
             raise HeaderError(f"the chunks hold {held} frames, the header says {clip.n_frames}", _PREAMBLE.size)
-        for i, e in enumerate(self.entries):
-            if e.n_frames * j > MAX_CHUNK_JOINT_FRAMES:
-                raise HeaderError(f"chunk {i} declares {e.n_frames} frames of {j} joints, more than the "
-                                  f"{MAX_CHUNK_JOINT_FRAMES} joint-frames a chunk may hold", e.offset)
+        big = np.flatnonzero(self.entries.frames * j > MAX_CHUNK_JOINT_FRAMES)
+        if big.size:
+            e = self.entries[int(big[0])]
+            raise HeaderError(f"chunk {int(big[0])} declares {e.n_frames} frames of {j} joints, more than the "
+                              f"{MAX_CHUNK_JOINT_FRAMES} joint-frames a chunk may hold", e.offset)
 
     # --- decoding ---------------------------------------------------------------------------
     @property
@@ -284,7 +280,7 @@ class McZFile:
 
     def chunks_of(self, start: int, stop: int) -> list[int]:
         """The chunks that hold frames [start, stop)."""
-        firsts = np.array([e.first_frame for e in self.entries], np.int64)
+        firsts = self.entries.firsts
         a = int(np.searchsorted(firsts, start, side="right")) - 1
         b = int(np.searchsorted(firsts, stop, side="left"))
         return list(range(max(a, 0), b))

@@ -36,7 +36,7 @@ def build_dictionary(motions) -> bytes:
     from . import get_codec
     from .base import ClipHeader
     from .container import derived_offsets, _first_frame
-    from .mcz_header import write_header
+    from .mcz_header import ChunkTable, write_header
     parts = [json.dumps(get_codec(c).resolve({}), separators=(",", ":")).encode()
              for c in ("thesis", "lossless")]
     vbr = get_codec("vbr")
@@ -46,5 +46,5 @@ def build_dictionary(motions) -> bytes:
         enc = vbr.encode(head, params)
         header = ClipHeader.of(m)
         derived = derived_offsets(header, "vbr", params, enc, head)
-        parts.append(write_header(header, "vbr", params, {}, (0, 0), [], derived, _first_frame(head)))
+        parts.append(write_header(header, "vbr", params, {}, (0, 0), ChunkTable([], [], []), derived, _first_frame(head)))
     return b"".join(parts)

@@ -38,6 +38,42 @@ class ChunkEntry:
     crc32: int
 
 
+class ChunkTable:
+    """Each chunk's frames, size in bytes and CRC-32 as arrays (a table of a million chunks
+    is three arrays, not a million objects) and, once placed in a file, its byte offset."""
+
+    def __init__(self, frames, sizes, crcs, offsets=None):
+        self.frames = np.asarray(frames, np.int64).reshape(-1)
+        self.sizes = np.asarray(sizes, np.int64).reshape(-1)
+        self.crcs = np.asarray(crcs, np.uint32).reshape(-1)
+        self.offsets = None if offsets is None else np.asarray(offsets, np.int64).reshape(-1)
+        self.firsts = np.concatenate([[0], np.cumsum(self.frames)[:-1]]).astype(np.int64) \
+            if self.frames.size else np.zeros(0, np.int64)
+
+    @classmethod
+    def of(cls, rows) -> "ChunkTable":
+        """From (frames, size, crc32) rows."""
+        rows = np.array(list(rows), np.int64).reshape(-1, 3)
+        return cls(rows[:, 0], rows[:, 1], rows[:, 2])
+
+    def placed(self, start: int) -> "ChunkTable":
+        """The table with the chunks stored back to back from byte ``start``."""
+        offsets = start + np.concatenate([[0], np.cumsum(self.sizes)[:-1]]) if self.sizes.size else []
+        return ChunkTable(self.frames, self.sizes, self.crcs, offsets)
+
+    def __len__(self) -> int:
+        return int(self.frames.size)
+
+    def __getitem__(self, i: int) -> ChunkEntry:
+        if not -len(self) <= i < len(self):
+            raise IndexError(i)
+        offset = -1 if self.offsets is None else int(self.offsets[i])
+        return ChunkEntry(offset, int(self.sizes[i]), int(self.firsts[i]), int(self.frames[i]), int(self.crcs[i]))
+
+    def __iter__(self):
+        return (self[i] for i in range(len(self)))
+
+
 @dataclass
 class Header:
     """A parsed header. ``derived_offsets`` [J] marks offsets taken from the first frame;
@@ -50,7 +86,7 @@ class Header:
     source: dict
     codec_data_size: int
     codec_data_crc: int
-    chunks: list[tuple[int, int, int]]              # (frames, bytes, crc32) a chunk
+    chunks: ChunkTable
     derived_offsets: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
     bind_codes: np.ndarray | None = None
     bind_values: list[np.ndarray] = field(default_factory=list)
@@ -74,9 +110,9 @@ class Header:
 # --- writing ------------------------------------------------------------------------------
 
 def write_header(clip: ClipHeader, codec: str, params: dict, source: dict, codec_data: tuple[int, int],
-                 chunks: list[tuple[int, int, int]], derived: np.ndarray, first_frame=None) -> bytes:
+                 chunks: ChunkTable, derived: np.ndarray, first_frame=None) -> bytes:
     """The header's bytes (before compression). ``codec_data`` is (size, CRC-32) of the
-    codec's clip data, ``chunks`` (frames, size, CRC-32) of each chunk; ``derived`` [J]
+    codec's clip data, ``chunks`` each chunk's frames, size and CRC-32; ``derived`` [J]
     marks the offsets to take from the first frame; ``first_frame`` (rot0, trans0, scales0)
     lets bind pose entries equal to it be stored as a reference."""
     sk = clip.skeleton
@@ -96,9 +132,9 @@ def write_header(clip: ClipHeader, codec: str, params: dict, source: dict, codec
     w.varint(codec_data[0])
     w.raw(int(codec_data[1]).to_bytes(4, "little"))
     w.varint(len(chunks))
-    w.varints([c[0] for c in chunks])
-    w.varints([c[1] for c in chunks])
-    w.raw(np.array([c[2] for c in chunks], "<u4").tobytes())
+    w.varints(chunks.frames)
+    w.varints(chunks.sizes)
+    w.raw(chunks.crcs.astype("<u4").tobytes())
     return w.getvalue()
 
 
@@ -244,7 +280,7 @@ def read_header(raw: bytes) -> Header:
     if r.left():
         r.fail(f"{r.left()} bytes after the end of the header")
     clip = ClipHeader(sk, fps, n_frames, channels, name, has_scales)
-    chunks = list(zip(frames.tolist(), sizes.tolist(), crcs.tolist()))
+    chunks = ChunkTable(frames, sizes, crcs)
     return Header(codec, params, clip, source, cd_size, cd_crc, chunks, derived, bind_codes, bind_values)
 
 

@@ -17,7 +17,7 @@ import numpy as np
 from ..core.skeleton import Skeleton
 from .base import ClipHeader
 from .mcz_binary import HeaderError
-from .mcz_header import ChunkEntry, Header
+from .mcz_header import ChunkTable, Header
 
 PREAMBLE = struct.Struct("<4sHHII")          # magic, version, flags, header bytes, header crc
 ENTRY = struct.Struct("<QIIII")               # offset, size, first frame, frames, crc32
@@ -54,8 +54,7 @@ def read_v1(read, file_size: int):
         raise HeaderError(f"the header is not valid: {exc}", at) from None
     at += head_len
     entries, codec_data_at = _table(read, file_size, at, n_chunks, cd_size, clip.n_frames)
-    header = Header(codec, params, clip, source, cd_size, cd_crc,
-                    [(e.n_frames, e.size, e.crc32) for e in entries],
+    header = Header(codec, params, clip, source, cd_size, cd_crc, entries,
                     np.zeros(clip.skeleton.n_joints, bool))
     return header, entries, codec_data_at
 
@@ -89,16 +88,18 @@ def _table(read, file_size: int, at: int, n_chunks: int, cd_size: int, n_frames:
         raise HeaderError("truncated: the codec data does not fit in the file", codec_data_at)
     rows = np.frombuffer(table, np.dtype([("offset", "<u8"), ("size", "<u4"), ("first", "<u4"),
                                           ("frames", "<u4"), ("crc", "<u4")]), n_chunks)
-    entries, frame = [], 0
-    for i, row in enumerate(rows.tolist()):
-        e = ChunkEntry(*row)
-        if e.first_frame != frame or e.n_frames == 0:
-            raise HeaderError(f"chunk {i}: starts at frame {e.first_frame}, expected {frame}", at + i * ENTRY.size)
-        if e.offset + e.size > file_size:
-            raise HeaderError(f"chunk {i} (frames {e.first_frame}-{e.first_frame + e.n_frames - 1}) is "
-                              f"truncated: it ends at byte {e.offset + e.size}, the file at {file_size}", e.offset)
-        frame += e.n_frames
-        entries.append(e)
-    if frame != n_frames:
-        raise HeaderError(f"the chunks hold {frame} frames, the header says {n_frames}", at)
+    entries = ChunkTable(rows["frames"], rows["size"], rows["crc"], rows["offset"].astype(np.int64))
+    bad = np.flatnonzero((rows["first"] != entries.firsts) | (rows["frames"] == 0))
+    if bad.size:
+        i = int(bad[0])
+        raise HeaderError(f"chunk {i}: starts at frame {int(rows['first'][i])}, expected {int(entries.firsts[i])}",
+                          at + i * ENTRY.size)
+    beyond = np.flatnonzero(entries.offsets + entries.sizes > file_size)
+    if beyond.size:
+        e = entries[int(beyond[0])]
+        raise HeaderError(f"chunk {int(beyond[0])} (frames {e.first_frame}-{e.first_frame + e.n_frames - 1}) is "
+                          f"truncated: it ends at byte {e.offset + e.size}, the file at {file_size}", e.offset)
+    held = int(entries.frames.sum())
+    if held != n_frames:
+        raise HeaderError(f"the chunks hold {held} frames, the header says {n_frames}", at)
     return entries, codec_data_at
