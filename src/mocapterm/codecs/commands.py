@@ -127,10 +127,12 @@ def _targets(inputs, files, output: Path) -> dict:
 @click.option("--to", "to_format", help="Output format (default: from the extension).")
 @click.option("--frames", help="Only frames START:STOP (decodes only the chunks that hold them).")
 def decompress(source, output, to_format, frames):
-    """Decode a .mcz container into a motion file (written atomically)."""
-    from .. import io
+    """Decode a .mcz container into a motion file (written atomically; BVH is written chunk
+    by chunk as it is decoded, so memory stays flat however long the clip)."""
     from .container import McZFile
+    from .mcz_stream import decompress as write_frames
     f = McZFile(source)
+    start, stop = 0, f.n_frames
     if frames:
         a, sep, b = frames.partition(":")
         try:
@@ -139,11 +141,10 @@ def decompress(source, output, to_format, frames):
             raise UsageError(f"--frames expects START:STOP, got {frames!r}") from None
         if start < 0 or stop < 0:   # not Python's from-the-end: a clamp to 0 hid the mistake
             raise UsageError(f"--frames expects START:STOP of frames from 0, got {frames!r}")
-        motion = f.read_frames(start, stop)
-    else:
-        motion = f.read_all()
-    fmt = io.save(motion, output, to_format)
-    click.echo(f"{output}: {fmt.name}, {motion.n_frames} frames", err=True)
+        if min(stop, f.n_frames) <= start:
+            raise UsageError(f"{source}: no frames in [{start}, {stop}) (the clip has {f.n_frames})")
+    fmt, n = write_frames(f, output, to_format, start, stop)
+    click.echo(f"{output}: {fmt}, {n} frames", err=True)
 
 
 @click.command()
