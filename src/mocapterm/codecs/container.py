@@ -314,10 +314,29 @@ class McZFile:
         rot, trans, scales = (None if a is None else a[rows] for a in arrays)
         return self.clip.motion(rot, trans, scales, first_frame=start)
 
+    # --- a source of frames on demand (what render.Scene.from_frames takes) -----------------
+    @property
     def skeleton(self):
-        """The clip's skeleton, its offsets complete."""
+        """The clip's skeleton, its offsets complete (chunk 0 decoded where they need it)."""
         self._complete()
         return self.clip.skeleton
+
+    @property
+    def fps(self) -> float:
+        return self.clip.fps
+
+    @property
+    def name(self) -> str:
+        return self.clip.name
+
+    @property
+    def channels(self) -> list[tuple[str, ...]]:
+        return self.clip.channels
+
+    @property
+    def chunk_starts(self) -> np.ndarray:
+        """The first frame of each chunk: the unit a decode costs."""
+        return self.entries.firsts
 
     def read_all(self) -> Motion:
         if self.n_frames == 0:
@@ -349,13 +368,18 @@ class McZFormat(FormatPlugin):
 
     def read_info(self, path) -> ClipInfo:
         f = McZFile(path)
-        sk = f.skeleton()
+        sk = f.skeleton
         return ClipInfo("mcz", "skeleton", f.n_frames, f.clip.fps, sk.units, sk.rest_height(),
                         sk.up_axis, os.fspath(path), f.size, sk.n_joints, list(sk.names),
                         sum(len(c) for c in f.clip.channels), sk.signature())
 
     def write(self, data, path, codec: str = DEFAULT_CODEC, **params) -> None:
         Path(path).write_bytes(compress(data, codec, params)[0])
+
+    def open_frames(self, path) -> McZFile:
+        """The file as a source of frames decoded on demand (for players: no whole-clip
+        decode before the first frame)."""
+        return McZFile(path)
 
 
 @hookimpl

@@ -64,7 +64,7 @@ def write_bvh_stream(f: McZFile, path, start: int, stop: int, precision: int = 6
     """Frames [start, stop) of ``f`` as a BVH file at ``path`` (written in place: the
     caller gives a temporary path)."""
     from ..formats.bvh import channel_values, dfs_order, write_bvh
-    sk = f.skeleton()
+    sk = f.skeleton
     j = sk.n_joints
     empty = f.clip.motion(np.zeros((0, j, 4)), np.zeros((0, j, 3)),
                           np.zeros((0, j, 3)) if f.clip.has_scales else None)

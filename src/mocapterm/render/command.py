@@ -68,7 +68,7 @@ def preview(file, frame_index, time_s, size, camera_text, follow, trail, sticks,
         raise UsageError("give --frame or --time, not both")
     if play and not (os.isatty(0) and os.isatty(1)):
         raise UsageError("--play needs a terminal (stdin and stdout)")
-    data = io.load(file, format_name, **read_options)
+    data = _open(file, format_name, read_options)
     if data.n_frames == 0:   # before the scene, which needs a frame to place the figure
         raise UsageError(f"{file}: the file has no frames to show")
     scene = _scene(data, sticks)
@@ -99,6 +99,17 @@ def preview(file, frame_index, time_s, size, camera_text, follow, trail, sticks,
 
 
 # --- arguments -----------------------------------------------------------------------------
+def _open(file, format_name, read_options):
+    """The file's data; a format that can (.mcz) opens it as frames decoded on demand, so
+    the first frame shows without a whole-clip decode."""
+    from .. import io
+    fmt = io.format_named(format_name) if format_name else io.detect(file)
+    opener = getattr(fmt, "open_frames", None)
+    if opener is not None and not read_options:
+        return opener(file)
+    return io.load(file, format_name, **read_options)
+
+
 def _scene(data, sticks: bool):
     from ..core.markers import Markers
     from .framing import marker_sticks

@@ -6,11 +6,17 @@ ends coincide), so both renderers draw one kind of primitive: joints and markers
 spheres, bones, marker sticks and the trail are capsules. ``Scene`` holds what stays the
 same over the clip (links, radii, sides, bounds, ground); ``Scene.frame(i)`` gives the
 ``Frame`` a renderer draws.
+
+A scene is made from a whole Motion, or (``Scene.from_frames``) from a source that decodes
+frames on demand, such as an opened .mcz file: then only a few chunks spread over the clip
+are decoded to size and place the figure, and each frame's chunk is decoded when the
+player reaches it (``ChunkedPoints``), so the first frame shows without a whole-clip decode.
 """
 
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -24,6 +30,8 @@ from .palette import Palette
 
 MAX_CASTERS = 256           # shadow casters a frame sends to a renderer
 MAX_TRAIL_SEGMENTS = 240    # the trail is subsampled to at most this many capsules
+SAMPLE_CHUNKS = 4           # chunks a frame source decodes to size and place the figure
+CACHED_CHUNKS = 16          # decoded chunks a frame source keeps
 
 # Rotations that take each up axis to +Y (right-handed, determinant 1).
 _TO_Y_UP = {
@@ -116,11 +124,14 @@ class Scene:
 
     # --- construction --------------------------------------------------------------------
     @classmethod
-    def from_data(cls, data: Motion | Markers, **options) -> "Scene":
+    def from_data(cls, data, **options) -> "Scene":
+        """A scene of a Motion, Markers or a source of frames on demand (see from_frames)."""
         if isinstance(data, Motion):
             return cls.from_motion(data, **options)
         if isinstance(data, Markers):
             return cls.from_markers(data, **options)
+        if hasattr(data, "read_frames") and hasattr(data, "chunk_starts"):
+            return cls.from_frames(data, **options)
         raise TypeError(f"cannot draw a {type(data).__name__}")
 
     @classmethod
@@ -143,6 +154,22 @@ class Scene:
         return cls(points, links, point_r, link_r, sides, motion.fps, "skeleton",
                    list(sk.names), sk.n_joints, parent, root, motion.name,
                    palette or Palette())
+
+    @classmethod
+    def from_frames(cls, source, palette: Palette | None = None) -> "Scene":
+        """A scene whose frames are decoded as they are drawn. ``source`` has ``n_frames``,
+        ``fps``, ``name``, ``skeleton``, ``chunk_starts`` (each chunk's first frame) and
+        ``read_frames(start, stop)`` giving a Motion (``codecs.container.McZFile`` does).
+        Sizes, bounds, ground and the links drawn come from a few chunks spread over the
+        clip; the follow camera's root track and trails are decoded as they are needed."""
+        sample = _sample_motion(source, SAMPLE_CHUNKS)
+        scene = cls.from_motion(sample, palette)
+        scene.name = source.name
+        points = ChunkedPoints(source, sample.skeleton.up_axis)
+        points.keep(0, scene.points[:points.chunk_length(0)])     # the sample starts with chunk 0
+        scene.points = points
+        scene.root_track = RootTrack(scene.points, scene.root_index)
+        return scene
 
     @classmethod
     def from_markers(cls, markers: Markers, sticks: list[tuple[str, str]] | None = None,
@@ -294,6 +321,101 @@ class Scene:
             a, b, r = a[keep], b[keep], r[keep]
         g = self.ground
         return Ground(g.height, g.centre, g.half_extent, g.spacing, g.figure_size, a, b, r)
+
+
+# --- frames decoded on demand ---------------------------------------------------------------
+class ChunkedPoints:
+    """The render-space points [F, N, 3] of a frame source, decoded a chunk at a time when a
+    frame is asked for; the last CACHED_CHUNKS chunks are kept. Indexing as a Scene does:
+    ``points[i]`` (one frame, [N, 3]) and ``points[frames, point]`` (one point's path, for
+    trails; the frames of a point asked for once are kept, so a trail decodes each chunk
+    once)."""
+
+    def __init__(self, source, up_axis: str):
+        self.source, self.up_axis = source, up_axis
+        self.starts = np.asarray(source.chunk_starts, np.int64)
+        self.n_frames = int(source.n_frames)
+        sk = source.skeleton
+        self.shape = (self.n_frames, sk.n_joints + len(sk.end_sites), 3)
+        self._chunks: OrderedDict[int, np.ndarray] = OrderedDict()
+        self._tracks: dict[int, tuple[np.ndarray, np.ndarray]] = {}    # point -> (known, path)
+        self.decoded = 0                   # chunks decoded so far (for tests and benchmarks)
+
+    def __len__(self) -> int:
+        return self.n_frames
+
+    def chunk_length(self, c: int) -> int:
+        return (int(self.starts[c + 1]) if c + 1 < len(self.starts) else self.n_frames) - int(self.starts[c])
+
+    def chunk(self, c: int) -> np.ndarray:
+        """Chunk ``c``'s points [frames, N, 3] float32."""
+        if c in self._chunks:
+            self._chunks.move_to_end(c)
+            return self._chunks[c]
+        a = int(self.starts[c])
+        motion = self.source.read_frames(a, a + self.chunk_length(c))
+        points = to_y_up(motion.world_positions(include_end_sites=True), self.up_axis).astype(np.float32)
+        self.decoded += 1
+        return self.keep(c, points)
+
+    def keep(self, c: int, points: np.ndarray) -> np.ndarray:
+        """Cache chunk ``c``'s points (decoded here or by whoever had them)."""
+        a = int(self.starts[c])
+        self._chunks[c] = points
+        while len(self._chunks) > CACHED_CHUNKS:
+            self._chunks.popitem(last=False)
+        for point, (known, path) in self._tracks.items():
+            known[a:a + len(points)], path[a:a + len(points)] = True, points[:, point]
+        return points
+
+    def _chunk_of(self, frames) -> np.ndarray:
+        return np.searchsorted(self.starts, frames, side="right") - 1
+
+    def __getitem__(self, key):
+        if isinstance(key, tuple):
+            frames, point = key
+            return self._path(np.asarray(frames, np.int64), int(point))
+        i = int(key)
+        c = int(self._chunk_of(i))
+        return self.chunk(c)[i - int(self.starts[c])]
+
+    def _path(self, frames: np.ndarray, point: int) -> np.ndarray:
+        if point not in self._tracks:
+            self._tracks[point] = (np.zeros(self.n_frames, bool), np.zeros((self.n_frames, 3), np.float32))
+            for c, pts in self._chunks.items():
+                a = int(self.starts[c])
+                self._tracks[point][0][a:a + len(pts)] = True
+                self._tracks[point][1][a:a + len(pts)] = pts[:, point]
+        known, path = self._tracks[point]
+        for c in np.unique(self._chunk_of(frames[~known[frames]])):
+            self.chunk(int(c))
+        return path[frames]
+
+
+class RootTrack:
+    """The follow camera's horizontal root position per frame, from ChunkedPoints."""
+
+    def __init__(self, points: ChunkedPoints, root_index: int):
+        self.points, self.root_index = points, root_index
+
+    def __len__(self) -> int:
+        return len(self.points)
+
+    def __getitem__(self, i) -> np.ndarray:
+        p = self.points[int(i)]
+        track = (p[self.root_index] if self.root_index >= 0 else _nanmean_rows(p[None])[0]).astype(np.float64)
+        track = np.nan_to_num(track, nan=0.0)
+        track[1] = 0.0
+        return track
+
+
+def _sample_motion(source, n_chunks: int) -> Motion:
+    """The frames of up to n_chunks chunks spread evenly over the clip (the first included)."""
+    starts = np.asarray(source.chunk_starts, np.int64)
+    picks = np.unique(np.linspace(0, len(starts) - 1, min(n_chunks, len(starts))).round().astype(np.int64))
+    bounds = np.append(starts, source.n_frames)
+    parts = [source.read_frames(int(bounds[c]), int(bounds[c + 1])) for c in picks]
+    return Motion.concatenate(parts) if len(parts) > 1 else parts[0]
 
 
 # --- helpers ------------------------------------------------------------------------------
