@@ -101,3 +101,17 @@ def test_the_player_and_preview_play_from_the_file(take, tmp_path, monkeypatch):
         assert player.render_frame()
     finally:
         os.close(null)
+
+
+def test_the_tui_previews_an_mcz_from_the_file(take, tmp_path):
+    from mocapterm.library import scan
+    from mocapterm.tui.session import ArchiveSession
+    root = tmp_path / "archive"
+    root.mkdir()
+    _long(take, 20, root / "long.mcz")
+    mocapterm.save(take, root / "take.bvh")
+    scan(root, workers=1)
+    session = ArchiveSession(root)
+    clips = {c.path: c for c in session.clips()}
+    assert isinstance(session.open_for_preview(clips["long.mcz"]), container.McZFile)
+    assert isinstance(session.open_for_preview(clips["take.bvh"]), mocapterm.Motion)

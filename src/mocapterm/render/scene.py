@@ -16,6 +16,7 @@ player reaches it (``ChunkedPoints``), so the first frame shows without a whole-
 from __future__ import annotations
 
 import math
+import threading
 from collections import OrderedDict
 from dataclasses import dataclass, field
 
@@ -339,6 +340,7 @@ class ChunkedPoints:
         self.shape = (self.n_frames, sk.n_joints + len(sk.end_sites), 3)
         self._chunks: OrderedDict[int, np.ndarray] = OrderedDict()
         self._tracks: dict[int, tuple[np.ndarray, np.ndarray]] = {}    # point -> (known, path)
+        self._lock = threading.RLock()     # the TUI draws in worker threads
         self.decoded = 0                   # chunks decoded so far (for tests and benchmarks)
 
     def __len__(self) -> int:
@@ -349,6 +351,10 @@ class ChunkedPoints:
 
     def chunk(self, c: int) -> np.ndarray:
         """Chunk ``c``'s points [frames, N, 3] float32."""
+        with self._lock:
+            return self._chunk(c)
+
+    def _chunk(self, c: int) -> np.ndarray:
         if c in self._chunks:
             self._chunks.move_to_end(c)
             return self._chunks[c]
@@ -380,6 +386,10 @@ class ChunkedPoints:
         return self.chunk(c)[i - int(self.starts[c])]
 
     def _path(self, frames: np.ndarray, point: int) -> np.ndarray:
+        with self._lock:
+            return self._tracked(frames, point)
+
+    def _tracked(self, frames: np.ndarray, point: int) -> np.ndarray:
         if point not in self._tracks:
             self._tracks[point] = (np.zeros(self.n_frames, bool), np.zeros((self.n_frames, 3), np.float32))
             for c, pts in self._chunks.items():

@@ -6,6 +6,7 @@ import threading
 from collections import OrderedDict
 from pathlib import Path
 
+from ..errors import MocaptermError
 from ..library.catalog import Catalog, Clip, default_catalog_path
 from ..library.scanner import ScanReport, scan
 
@@ -48,6 +49,17 @@ class ArchiveSession:
             while len(self._loaded) > LOADED_CLIPS:
                 self._loaded.popitem(last=False)
         return data
+
+    def open_for_preview(self, clip: Clip):
+        """What the preview draws: for a format that opens as frames decoded on demand
+        (.mcz) that source, so a long take shows without a whole-clip decode; else load."""
+        from .. import io
+        path = self.file(clip)
+        try:
+            opener = getattr(io.detect(path), "open_frames", None)
+        except MocaptermError:
+            opener = None
+        return self.load(clip) if opener is None else opener(path)
 
     def same_skeleton(self, clip: Clip) -> list[Clip]:
         if not clip.skeleton:

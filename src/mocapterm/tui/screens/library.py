@@ -198,7 +198,7 @@ class LibraryScreen(Screen):
     @work(thread=True, exclusive=True, group="load")
     def _load(self, clip) -> None:
         try:
-            data = self.session.load(clip)
+            data = self.session.open_for_preview(clip)
         except MocaptermError as exc:
             self.app.call_from_thread(self._load_failed, clip, str(exc))
             return
