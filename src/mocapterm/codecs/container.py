@@ -287,6 +287,8 @@ class McZFile:
 
     def decode_chunks(self, ids: list[int]):
         """(rotations, translations, scales) of consecutive chunks ``ids``."""
+        if list(ids) == [0] and self._first is not None:       # decoded once for the header
+            return tuple(None if a is None else a.copy() for a in self._first)
         parts = [(self.entries[i].first_frame, self.entries[i].n_frames, self.chunk_bytes(i)) for i in ids]
         try:
             return self.codec().decode_chunks(self.clip, self.header.params, self.codec_data, parts)
@@ -297,7 +299,7 @@ class McZFile:
         """Offsets and bind pose the header takes from the first frame, once."""
         if not self.header.needs_first_frame:
             return
-        rot, trans, scales = self.decode_chunks([0])
+        self._first = rot, trans, scales = self.decode_chunks([0])
         self.header.complete(rot[0], trans[0], None if scales is None else scales[0])
 
     def read_frames(self, start: int = 0, stop: int | None = None) -> Motion:
