@@ -162,3 +162,19 @@ def test_crafted_headers_never_allocate_what_they_declare(corpus, tmp_path):
                 r.floats("offsets")
             else:
                 r.string("name")
+
+
+def test_a_damaged_chunk_mid_stream_leaves_no_partial_file(corpus, tmp_path, monkeypatch):
+    from click.testing import CliRunner
+    from mocapterm.cli import cli
+    from mocapterm.codecs import mcz_stream
+    monkeypatch.setattr(mcz_stream, "RUN_FRAMES", 128)          # several runs written before it
+    mcz = tmp_path / "c.mcz"
+    container.write(mcz, mocapterm.load(corpus / "bvh" / "131_01.bvh"), "vbr", {"chunk_frames": 64})
+    f = container.McZFile(mcz)
+    data = bytearray(mcz.read_bytes())
+    data[f.entries[12].offset + 3] ^= 0x20                      # frames 768-831: the seventh run
+    mcz.write_bytes(bytes(data))
+    r = CliRunner().invoke(cli, ["decompress", str(mcz), "-o", str(tmp_path / "out.bvh")])
+    assert r.exit_code == 1 and "chunk 12 (frames 768-831) is damaged" in r.output
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["c.mcz"]

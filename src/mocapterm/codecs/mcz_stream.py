@@ -47,8 +47,10 @@ def _writer(output, format_name):
     return writers[0]
 
 
-def runs(f: McZFile, start: int, stop: int, run_frames: int = RUN_FRAMES) -> list[tuple[int, int]]:
-    """[a, b) ranges covering [start, stop) on chunk boundaries, about run_frames each."""
+def runs(f: McZFile, start: int, stop: int, run_frames: int | None = None) -> list[tuple[int, int]]:
+    """[a, b) ranges covering [start, stop) on chunk boundaries, about run_frames (default
+    RUN_FRAMES) each."""
+    run_frames = run_frames or RUN_FRAMES
     ids = f.chunks_of(start, stop)
     out, a = [], start
     for i in ids:
