@@ -11,7 +11,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 import mocapterm
-from mocapterm.codecs import container, mcz_dictionary
+from mocapterm.codecs import container, get_codec, mcz_dictionary
 from mocapterm.codecs.mcz_binary import ByteReader, ByteWriter, HeaderError
 from tests.conftest import corpus_files
 
@@ -128,3 +128,32 @@ def test_the_dictionary_never_changes():
 
 
 DICTIONARY_1_SHA256_PREFIX = "5c39328e6cf4b4f9"
+
+
+@pytest.fixture(scope="module")
+def raw_headers(corpus):
+    from mocapterm.codecs.base import ClipHeader
+    out = []
+    for name in ("acl/13_07.acl.sjson", "bvh/131_01.bvh"):
+        motion = mocapterm.load(corpus / name).slice(0, 128)
+        codec = get_codec("vbr")
+        params = codec.resolve({})
+        enc = codec.encode(motion, params)
+        out.append(container.header_bytes(ClipHeader.of(motion), "vbr", params, enc,
+                                          container.source_info(motion), motion))
+    return out
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.data())
+def test_a_damaged_header_is_a_header_error_never_another(raw_headers, data):
+    from mocapterm.codecs.mcz_header import read_header
+    raw = bytearray(data.draw(st.sampled_from(raw_headers)))
+    for _ in range(data.draw(st.integers(1, 4))):
+        at = data.draw(st.integers(0, len(raw) - 1))
+        raw[at] = data.draw(st.integers(0, 255))
+    cut = data.draw(st.integers(0, len(raw)))
+    try:
+        read_header(bytes(raw[:cut]) if data.draw(st.booleans()) else bytes(raw))
+    except HeaderError:
+        pass
