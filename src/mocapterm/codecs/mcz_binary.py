@@ -6,9 +6,10 @@ offset inside the header) before anything is allocated.
 
 Number arrays (``ByteWriter.floats``) keep every value bit for bit, in the smallest of:
 all one value (stored once); short decimals (each value an integer m over 10^k, as text
-formats write them, stored as varints of the magnitude and sign; m / 10^k in float64 is the correctly rounded
-quotient, the same double the text parsed to); float32 (where every value is one);
-float64; or a mix (a bit a value saying which, then the float32 values, then the float64).
+formats write them, stored as varints of the magnitude and sign; m / 10^k in float64 is
+the correctly rounded quotient, the same double the text parsed to); float32 (where every
+value is one); float64; or a mix (a bit a value saying which, then the float32 values,
+then the float64 ones).
 """
 
 from __future__ import annotations

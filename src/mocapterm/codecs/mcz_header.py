@@ -23,6 +23,7 @@ from .base import ClipHeader
 from .mcz_binary import ByteReader, ByteWriter, HeaderError
 
 MAX_JOINTS = 1 << 16
+MAX_ITEMS = 1 << 24          # items a count may declare (chunks, numbers), each also bounded by the bytes left
 BIND_KEYS = (("bind_rotation", 4), ("bind_translation", 3), ("bind_scale", 3))
 ABSENT, EXPLICIT, AS_OFFSET, AS_FIRST_FRAME = range(4)
 
@@ -248,7 +249,7 @@ def _write_source(w: ByteWriter, source: dict) -> None:
 
 def read_header(raw: bytes) -> Header:
     """The header parsed from its bytes; HeaderError (with the byte offset) if it does not."""
-    r = ByteReader(raw, max_items=MAX_JOINTS * 16)
+    r = ByteReader(raw, max_items=MAX_ITEMS)
     sk_parts = _read_skeleton(r)
     names, parents, offsets, derived, ends, units, up, channels = sk_parts
     j = len(names)
