@@ -13,7 +13,7 @@ from hypothesis import given, settings, strategies as st
 import mocapterm
 from mocapterm.codecs import container, get_codec, mcz_dictionary
 from mocapterm.codecs.mcz_binary import ByteReader, ByteWriter, HeaderError
-from tests.conftest import corpus_files
+from .conftest import corpus_files
 
 V1 = Path(__file__).parent / "data" / "mcz_v1"
 ACL_CLIPS = [p for p in corpus_files("acl", "[0-9]*.acl.sjson")]
