@@ -22,11 +22,23 @@ from mocapterm.errors import FormatError
 MEMORY_BOUND_MB = 200
 
 
+_LAUNCHER = """
+import resource, subprocess, sys
+r = subprocess.run([sys.executable, "-c", sys.argv[1]], capture_output=True, text=True)
+sys.stdout.write(r.stdout)
+sys.stderr.write(r.stderr)
+print("PEAK", resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)
+sys.exit(r.returncode)
+"""
+
+
 def _peak_mb(code: str) -> tuple[float, str]:
-    """Run ``code`` in a fresh Python; (its peak resident memory in MB, its stdout)."""
-    script = textwrap.dedent(code) + "\nimport resource\nprint('PEAK', resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\n"
+    """Run ``code`` in a fresh Python; (its peak resident memory in MB, its stdout). A small
+    launcher starts it and reads its ru_maxrss: a child forked from this (large) test
+    process would carry this process's size in its own ru_maxrss."""
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
-    r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=600)
+    r = subprocess.run([sys.executable, "-c", _LAUNCHER, textwrap.dedent(code)], capture_output=True,
+                       text=True, env=env, timeout=600)
     assert r.returncode == 0, r.stderr[-2000:]
     peak = [line for line in r.stdout.splitlines() if line.startswith("PEAK")][-1]
     return int(peak.split()[1]) / 1024.0, r.stdout
