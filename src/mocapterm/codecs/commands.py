@@ -62,19 +62,22 @@ def _compressed(result) -> str:
 @click.option("--frames", help="Only frames START:STOP (decodes only the chunks that hold them).")
 @click.option("--json", "as_json", is_flag=True, help="Print what was written as a JSON object.")
 def decompress(source, output, to_format, frames, as_json):
-    """Decode a .mcz container into a motion file (written atomically; never over SOURCE).
+    """Decode a .mcz container into a motion file (written atomically; never over SOURCE;
+    BVH is written chunk by chunk as it is decoded, so memory stays flat however long the
+    clip).
 
     JSON keys: input, output, format, frames.
     """
     import json
-    from .. import io
     from ..outputs import check_output, is_stdout
     from ..text import printable
     from .container import McZFile
+    from .mcz_stream import decompress as write_frames
     check_output(output, [source])
     if as_json and is_stdout(output):
         raise UsageError("--json and -o - both print on standard output; choose one")
     f = McZFile(source)
+    start, stop = 0, f.n_frames
     if frames:
         a, sep, b = frames.partition(":")
         try:
@@ -83,15 +86,14 @@ def decompress(source, output, to_format, frames, as_json):
             raise UsageError(f"--frames expects START:STOP, got {frames!r}") from None
         if start < 0 or stop < 0:   # not Python's from-the-end: a clamp to 0 hid the mistake
             raise UsageError(f"--frames expects START:STOP of frames from 0, got {frames!r}")
-        motion = f.read_frames(start, stop)
-    else:
-        motion = f.read_all()
-    fmt = io.save(motion, output, to_format, inputs=[source])
+        if min(stop, f.n_frames) <= start:
+            raise UsageError(f"{source}: no frames in [{start}, {stop}) (the clip has {f.n_frames})")
+    fmt, n = write_frames(f, output, to_format, start, stop, inputs=[source])
     if as_json:
-        click.echo(json.dumps({"input": str(source), "output": str(output), "format": fmt.name,
-                               "frames": motion.n_frames}, indent=2))
+        click.echo(json.dumps({"input": str(source), "output": str(output), "format": fmt,
+                               "frames": n}, indent=2))
     else:
-        click.echo(f"{printable(output)}: {fmt.name}, {motion.n_frames} frames", err=True)
+        click.echo(f"{printable(output)}: {fmt}, {n} frames", err=True)
 
 
 @click.command()
