@@ -1,0 +1,38 @@
+"""Files written by earlier vbr stream versions decode exactly as they did when written.
+
+The fixtures in tests/data were written by main at d025c69 (stream versions 1 and 2, before
+the C decoder) from CMU clips of the corpus (13_07: frames 0-99; 09_02_with_scale: all 26
+frames, with scale tracks). The digests are SHA-256 of the decoded rotations, translations
+and scales (float64, little-endian) as that code decoded them.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mocapterm.codecs import vbr
+from mocapterm.codecs.container import McZFile
+
+DATA = Path(__file__).parent / "data"
+DIGESTS = {
+    "vbr_stream1_13_07.mcz": "a2191c17c36445dda8c637d75bcfd72f7c3b0c218314b55349c66e3f6075a80c",
+    "vbr_stream2_13_07.mcz": "a2191c17c36445dda8c637d75bcfd72f7c3b0c218314b55349c66e3f6075a80c",
+    "vbr_stream2_09_02_scale.mcz": "5fa7dd97f8fa5428ff7974617c7517408ecade9a801f862f1792dbd4c6503aea",
+}
+
+
+def _digest(m) -> str:
+    h = hashlib.sha256()
+    for a in (m.rotations, m.translations, m.scales):
+        if a is not None:
+            h.update(np.ascontiguousarray(a, "<f8").tobytes())
+    return h.hexdigest()
+
+
+@pytest.mark.parametrize("name", sorted(DIGESTS))
+def test_earlier_stream_versions_decode_unchanged(name):
+    assert _digest(McZFile(DATA / name).read_all()) == DIGESTS[name]
