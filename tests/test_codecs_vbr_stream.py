@@ -29,7 +29,7 @@ def test_version_1_streams_still_decode_and_unknown_versions_are_named(corpus):
     import mocapterm
     from mocapterm.codecs import ClipHeader, get_codec
     from mocapterm.codecs.base import Encoded
-    from mocapterm.codecs.vbr import _write_clip
+    from mocapterm.codecs.vbr_clip import write_clip as _write_clip
     from mocapterm.errors import CodecError
     m = mocapterm.load(corpus / "acl" / "13_07.acl.sjson").slice(0, 100)
     codec = get_codec("vbr")

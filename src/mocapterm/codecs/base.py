@@ -126,6 +126,14 @@ class Codec:
         rotations [N, J, 4], translations [N, J, 3] and scales [N, J, 3] (or None)."""
         raise NotImplementedError
 
+    def decode_frames(self, header: ClipHeader, params: dict, codec_data: bytes,
+                      chunks: list[tuple[int, int, bytes]], start: int, stop: int):
+        """Rows [start, stop) of what ``decode_chunks`` gives for these chunks (counted from
+        the first chunk's first frame): a codec that can rebuild some rows alone (vbr)
+        overrides this, so one pose costs less than its chunk."""
+        arrays = self.decode_chunks(header, params, codec_data, chunks)
+        return tuple(None if a is None else a[start:stop] for a in arrays)
+
     def decode(self, header: ClipHeader, params: dict, encoded: Encoded) -> Motion:
         """The whole clip."""
         starts = encoded.chunk_starts()

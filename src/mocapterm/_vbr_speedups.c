@@ -1,0 +1,561 @@
+/* Optional accelerator of the vbr codec's decoder: clip data and chunks to rotations,
+ * translations and scales, in one call (mocapterm.codecs.vbr_decode falls back to numpy
+ * when this module is not built).
+ *
+ * decode(codec_data, n_joints, chunks, counts, steps, start, stop)
+ *     -> (rotations, translations, scales or None) as bytearrays of float64,
+ *        [stop - start, n_joints, 4 | 3 | 3]
+ *   chunks: the bytes of consecutive chunks, counts: their frames; rows [start, stop) of
+ *   their concatenation are returned. steps: float64 grid steps by code (the table of
+ *   vbr_tracks.step_of, so both decoders use the very same numbers).
+ *   Raises ValueError with the numpy decoder's message when the data are not valid.
+ *
+ * Layouts (docs/compression.md; vbr.py, vbr_clip.py and vbr_stream.py write them): a bit
+ * stream is a varint (the length of its unary part in bits), the unary bits, then the
+ * fixed-width bits, all MSB first. The results equal the numpy decoder's bit for bit: the
+ * same operations in the same order (built with -ffp-contract=off so that no multiply and
+ * add are fused), the same libm sin, cos and sqrt.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+#include <math.h>
+
+#define REF_MAX 511              /* (1 << (REF_BITS - 1)) - 1 */
+#define MAX_K 31
+#define MAX_WIDTH 62
+#define MAX_OFFSET 15
+#define MAX_CODE 255
+#define N_STEPS (MAX_CODE + MAX_OFFSET + 1)
+#define QUAT_EPS 1e-12
+#define BIG_UNARY ((uint64_t)1 << 40)
+
+enum { ROTATION = 0, TRANSLATION = 1, SCALE = 2 };
+enum { DEFAULT = 0, CONSTANT = 1, ANIMATED = 2 };
+
+/* --- bit streams ------------------------------------------------------------------------- */
+
+typedef struct {
+    const uint8_t *d;
+    Py_ssize_t nbytes;
+    Py_ssize_t upos, uend;       /* unary bits [upos, uend) */
+    Py_ssize_t fpos, fend;       /* fixed-width bits [fpos, fend) */
+    const char *error;
+} Reader;
+
+/* Eight bytes from `byte` on as a big-endian word, zeros past the end. */
+static inline uint64_t peek64(const uint8_t *d, Py_ssize_t nbytes, Py_ssize_t byte) {
+    if (byte + 8 <= nbytes) {
+        uint64_t v;
+        memcpy(&v, d + byte, 8);
+        return __builtin_bswap64(v);
+    }
+    uint64_t v = 0;
+    for (int i = 0; i < 8; i++) v = (v << 8) | (byte + i < nbytes ? d[byte + i] : 0);
+    return v;
+}
+
+static inline uint64_t bits_at(const uint8_t *d, Py_ssize_t nbytes, Py_ssize_t pos, int w) {
+    if (w == 0) return 0;
+    if (w > 56) return (bits_at(d, nbytes, pos, w - 32) << 32) | bits_at(d, nbytes, pos + w - 32, 32);
+    return (peek64(d, nbytes, pos >> 3) << (pos & 7)) >> (64 - w);
+}
+
+static int reader_init(Reader *r, const uint8_t *d, Py_ssize_t nbytes) {
+    uint64_t n = 0;
+    int shift = 0, at = -1, huge = 0;
+    r->d = d;
+    r->nbytes = nbytes;
+    r->error = NULL;
+    for (Py_ssize_t i = 0; i < nbytes && i < 10; i++) {
+        uint64_t b = d[i] & 0x7F;
+        if (shift >= 64 || (shift > 57 && (b >> (64 - shift)))) huge |= b != 0;
+        else n |= b << shift;
+        shift += 7;
+        if (!(d[i] & 0x80)) { at = (int)i + 1; break; }
+    }
+    if (at < 0) { r->error = "bad length field at the start of a bit stream"; return -1; }
+    Py_ssize_t bits = 8 * (nbytes - at);
+    if (huge || n > (uint64_t)bits) { r->error = "bit stream shorter than its unary part"; return -1; }
+    r->upos = 8 * (Py_ssize_t)at;
+    r->uend = r->upos + (Py_ssize_t)n;
+    r->fpos = r->uend;
+    r->fend = 8 * nbytes;
+    return 0;
+}
+
+static inline int read_fixed(Reader *r, int w, uint64_t *out) {
+    if (w < 0 || w > MAX_WIDTH) { r->error = "bad bit width in a stream"; return -1; }
+    if (r->fpos + w > r->fend) { r->error = "bit stream ends early"; return -1; }
+    *out = bits_at(r->d, r->nbytes, r->fpos, w);
+    r->fpos += w;
+    return 0;
+}
+
+/* The next unary code: the zeros before the next 1 bit of the unary part. */
+static inline int read_unary(Reader *r, uint64_t *q) {
+    Py_ssize_t pos = r->upos;
+    while (pos < r->uend) {
+        int off = (int)(pos & 7);
+        uint64_t x = peek64(r->d, r->nbytes, pos >> 3) << off;
+        if (x) {
+            Py_ssize_t one = pos + __builtin_clzll(x);
+            if (one >= r->uend) break;
+            *q = (uint64_t)(one - r->upos);
+            if (*q >= BIG_UNARY) { r->error = "bad unary code in a stream"; return -1; }
+            r->upos = one + 1;
+            return 0;
+        }
+        pos += 64 - off;
+    }
+    r->error = "bit stream ends early (unary codes)";
+    return -1;
+}
+
+static inline int64_t unzigzag(uint64_t z) {
+    int64_t h = (int64_t)(z >> 1);
+    return (z & 1) ? -h - 1 : h;
+}
+
+static inline uint64_t load_be(const uint8_t *p) {
+    uint64_t v;
+    memcpy(&v, p, 8);
+    return __builtin_bswap64(v);
+}
+
+/* n Rice codes of parameter k, zigzag-decoded into e. The fast loop runs while its 8-byte
+ * loads stay inside the buffer and every code's quotient lies in the loaded word; the rest
+ * (and every error) goes through read_unary and read_fixed. */
+static int read_rice(Reader *r, int k, int64_t *e, Py_ssize_t n) {
+    const uint8_t *d = r->d;
+    Py_ssize_t up = r->upos, fp = r->fpos, i = 0;
+    const Py_ssize_t last = r->nbytes - 8;         /* the last byte an 8-byte load may start at */
+    for (; i < n && (up >> 3) <= last && (fp >> 3) <= last && fp + k <= r->fend; i++) {
+        uint64_t x = load_be(d + (up >> 3)) << (up & 7);
+        if (!x) break;
+        Py_ssize_t one = up + __builtin_clzll(x);
+        if (one >= r->uend) break;
+        uint64_t low = k ? (load_be(d + (fp >> 3)) << (fp & 7)) >> (64 - k) : 0;
+        e[i] = unzigzag(((uint64_t)(one - up) << k) | low);
+        up = one + 1;
+        fp += k;
+    }
+    r->upos = up;
+    r->fpos = fp;
+    for (; i < n; i++) {
+        uint64_t q, low;
+        if (read_unary(r, &q) || read_fixed(r, k, &low)) return -1;
+        e[i] = unzigzag((q << k) | low);
+    }
+    return 0;
+}
+
+/* Passes over n Rice codes of parameter k (their unary ends counted a word at a time). */
+static int skip_rice(Reader *r, int k, Py_ssize_t n) {
+    if (n <= 0) return 0;
+    if (r->fpos + (Py_ssize_t)k * n > r->fend) { r->error = "bit stream ends early"; return -1; }
+    r->fpos += (Py_ssize_t)k * n;
+    Py_ssize_t up = r->upos;
+    while (n > 0) {
+        if (up >= r->uend) { r->error = "bit stream ends early (unary codes)"; return -1; }
+        int off = (int)(up & 7);
+        uint64_t x = peek64(r->d, r->nbytes, up >> 3) << off;
+        Py_ssize_t valid = 64 - off;
+        if (valid > r->uend - up) {
+            valid = r->uend - up;
+            x &= ~(uint64_t)0 << (64 - valid);
+        }
+        int ones = __builtin_popcountll(x);
+        if (ones < n) {
+            n -= ones;
+            up += valid;
+            continue;
+        }
+        for (; n > 1; n--) x &= ~((uint64_t)1 << (63 - __builtin_clzll(x)));   /* drop the top one */
+        up += __builtin_clzll(x) + 1;
+        n = 0;
+    }
+    r->upos = up;
+    return 0;
+}
+
+/* --- rotations (the arithmetic of core.quat, in its order) -------------------------------- */
+
+static inline void quat_exp(const double h[3], double q[4]) {
+    double a = sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
+    double sinc = a < QUAT_EPS ? 1.0 : sin(a) / a;
+    q[0] = cos(a);
+    q[1] = h[0] * sinc;
+    q[2] = h[1] * sinc;
+    q[3] = h[2] * sinc;
+}
+
+static inline void quat_mul(const double a[4], const double b[4], double out[4]) {
+    out[0] = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3];
+    out[1] = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2];
+    out[2] = a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1];
+    out[3] = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0];
+}
+
+/* --- clip data ----------------------------------------------------------------------------- */
+
+typedef struct {
+    int kind, joint, code;
+    double ref[4];               /* rotations: the reference quaternion */
+} Animated;
+
+typedef struct {
+    int version, has_scales, n_joints, n_animated;
+    Animated *animated;
+    double *rot_base, *trans_base, *scale_base;   /* [J, 4], [J, 3], [J, 3]: constants, defaults */
+} Clip;
+
+static void clip_free(Clip *c) {
+    free(c->animated);
+    free(c->rot_base);
+    free(c->trans_base);
+    free(c->scale_base);
+}
+
+static void constant_value(int kind, const int64_t c[3], double step, double *out) {
+    double v[3] = {(double)c[0] * step, (double)c[1] * step, (double)c[2] * step};
+    if (kind == ROTATION) {
+        double h[3] = {v[0] / 2.0, v[1] / 2.0, v[2] / 2.0};
+        quat_exp(h, out);
+    } else {
+        for (int i = 0; i < 3; i++) out[i] = kind == SCALE ? v[i] + 1.0 : v[i];
+    }
+}
+
+/* Returns 0, or -1 with r->error set (or a Python error raised: then r->error is NULL). */
+static int read_clip(Reader *r, int n_joints, const double *steps, Clip *c) {
+    uint64_t v;
+    memset(c, 0, sizeof *c);
+    c->n_joints = n_joints;
+    if (read_fixed(r, 8, &v)) return -1;
+    c->version = (int)v;
+    if (read_fixed(r, 1, &v)) return -1;
+    c->has_scales = (int)v;
+    if (c->version != 1 && c->version != 2) return 1;   /* named by the caller */
+    Py_ssize_t J = n_joints, T = J * (c->has_scales ? 3 : 2);
+    int *kinds = calloc(T ? T : 1, sizeof *kinds), *codes = calloc(T ? T : 1, sizeof *codes);
+    int64_t *consts = NULL;
+    int *widths = NULL;
+    c->animated = calloc(T ? T : 1, sizeof *c->animated);
+    c->rot_base = malloc((J ? J : 1) * 4 * sizeof(double));
+    c->trans_base = calloc(J ? J * 3 : 1, sizeof(double));
+    c->scale_base = malloc((J ? J : 1) * 3 * sizeof(double));
+    int rc = -1;
+    if (!kinds || !codes || !c->animated || !c->rot_base || !c->trans_base || !c->scale_base) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    for (Py_ssize_t j = 0; j < J; j++) {
+        double *q = c->rot_base + 4 * j, *s = c->scale_base + 3 * j;
+        q[0] = 1.0; q[1] = q[2] = q[3] = 0.0;
+        s[0] = s[1] = s[2] = 1.0;
+    }
+    Py_ssize_t n_const = 0, n_rot = 0;
+    for (Py_ssize_t i = 0; i < T; i++) {
+        if (read_fixed(r, 2, &v)) goto done;
+        kinds[i] = (int)v;
+    }
+    for (Py_ssize_t i = 0; i < T; i++) {
+        if (kinds[i] > ANIMATED) { r->error = "bad track kind in vbr data"; goto done; }
+        n_const += kinds[i] == CONSTANT;
+        n_rot += kinds[i] == ANIMATED && i < J;
+    }
+    for (Py_ssize_t i = 0; i < T; i++) {
+        if (kinds[i] != DEFAULT) {
+            if (read_fixed(r, 8, &v)) goto done;
+            codes[i] = (int)v;
+        }
+    }
+    widths = calloc(n_const ? n_const : 1, sizeof *widths);
+    consts = calloc(n_const ? 3 * n_const : 1, sizeof *consts);
+    if (!widths || !consts) { PyErr_NoMemory(); goto done; }
+    for (Py_ssize_t i = 0; i < n_const; i++) {
+        if (read_fixed(r, 6, &v)) goto done;
+        widths[i] = (int)v;
+    }
+    for (Py_ssize_t i = 0; i < n_const; i++) {
+        if (widths[i] > MAX_WIDTH) { r->error = "bad bit width in a stream"; goto done; }
+    }
+    for (Py_ssize_t i = 0; i < 3 * n_const; i++) {
+        if (read_fixed(r, widths[i / 3], &v)) goto done;
+        consts[i] = unzigzag(v);
+    }
+    const double ref_scale = M_PI / REF_MAX;
+    for (Py_ssize_t i = 0, k = 0, a = 0; i < T; i++) {
+        int kind = (int)(i / J), joint = (int)(i % J);
+        if (kinds[i] == CONSTANT) {
+            double *out = kind == ROTATION ? c->rot_base + 4 * joint
+                        : kind == TRANSLATION ? c->trans_base + 3 * joint : c->scale_base + 3 * joint;
+            constant_value(kind, consts + 3 * k++, steps[codes[i]], out);
+        } else if (kinds[i] == ANIMATED) {
+            Animated *t = c->animated + a++;
+            t->kind = kind;
+            t->joint = joint;
+            t->code = codes[i];
+            c->n_animated = (int)a;
+            if (kind == ROTATION) {
+                double h[3];
+                for (int x = 0; x < 3; x++) {
+                    if (read_fixed(r, 10, &v)) goto done;
+                    h[x] = (double)unzigzag(v) * ref_scale / 2.0;
+                }
+                quat_exp(h, t->ref);
+            }
+        }
+    }
+    rc = 0;
+done:
+    free(kinds);
+    free(codes);
+    free(widths);
+    free(consts);
+    return rc;
+}
+
+/* --- chunks -------------------------------------------------------------------------------- */
+
+/* What a chunk says of each animated track besides its samples. */
+typedef struct {
+    int *offsets, *orders, (*ks)[3], (*widths)[3];
+} Fields;
+
+static int fields_alloc(Fields *f, int A) {
+    size_t n = A ? (size_t)A : 1;
+    f->offsets = calloc(n, sizeof *f->offsets);
+    f->orders = calloc(n, sizeof *f->orders);
+    f->ks = calloc(n, sizeof *f->ks);
+    f->widths = calloc(n, sizeof *f->widths);
+    return f->offsets && f->orders && f->ks && f->widths ? 0 : -1;
+}
+
+static void fields_free(Fields *f) {
+    free(f->offsets);
+    free(f->orders);
+    free(f->ks);
+    free(f->widths);
+}
+
+/* Grid indices [A, 3, L] (component-major) and the fields of one chunk: the indices of
+ * frames [r0, r1) are right, the others may be anything (a pose decodes the codes before it
+ * that its prediction needs, and passes over the rest). */
+static int read_chunk(Reader *r, const Clip *c, Py_ssize_t L, Py_ssize_t r0, Py_ssize_t r1, int64_t *idx,
+                      Fields *f) {
+    int A = c->n_animated;
+    uint64_t v;
+    int *offsets = f->offsets, *orders = f->orders, (*ks)[3] = f->ks, (*widths)[3] = f->widths;
+    for (int t = 0; t < A; t++) {
+        if (read_fixed(r, 4, &v)) return -1;
+        offsets[t] = (int)v;
+    }
+    for (int t = 0; t < A; t++) {
+        if (read_fixed(r, 2, &v)) return -1;
+        orders[t] = (int)v;
+    }
+    for (int t = 0; t < A; t++) {
+        if (orders[t] > 2 || (orders[t] > 0 && orders[t] >= L)) {
+            r->error = "bad prediction order in a chunk";
+            return -1;
+        }
+    }
+    if (c->version == 1) {
+        for (int t = 0; t < A; t++)
+            for (int x = 0; x < 3; x++) {
+                if (read_fixed(r, 5, &v)) return -1;
+                ks[t][x] = (int)v;
+            }
+    } else {
+        for (int t = 0; t < A; t++) {
+            if (read_fixed(r, 5, &v)) return -1;
+            ks[t][0] = (int)v;
+        }
+        int bad = 0;
+        for (int t = 0; t < A; t++)
+            for (int x = 1; x < 3; x++) {
+                if (read_unary(r, &v)) return -1;
+                int64_t k = ks[t][x - 1] + unzigzag(v);
+                bad |= k < 0 || k > MAX_K;
+                ks[t][x] = (int)(bad ? 0 : k);
+            }
+        if (bad) { r->error = "bad Rice parameter in a chunk"; return -1; }
+    }
+    for (int t = 0; t < A; t++)
+        for (int x = 0; x < 3; x++) {
+            if (read_fixed(r, 6, &v)) return -1;
+            widths[t][x] = (int)v;
+        }
+    for (int t = 0; t < A; t++)
+        for (int x = 0; x < 3; x++)
+            for (int i = 0; i < orders[t]; i++) {
+                if (read_fixed(r, widths[t][x], &v)) return -1;
+                idx[((Py_ssize_t)t * 3 + x) * L + i] = unzigzag(v);
+            }
+    for (int t = 0; t < A; t++)
+        for (int x = 0; x < 3; x++) {
+            int64_t *e = idx + ((Py_ssize_t)t * 3 + x) * L;
+            int k = ks[t][x], o = orders[t];
+            /* the samples [o, r1) are needed (a prediction's whole history), [r0, r1) alone
+             * when there is no prediction */
+            Py_ssize_t lo = o ? o : r0, hi = r1 > o ? r1 : o;
+            if (skip_rice(r, k, lo - o) || read_rice(r, k, e + lo, hi - lo) || skip_rice(r, k, L - hi))
+                return -1;
+            for (int p = 0; p < o; p++) {             /* the residuals' cumulative sums */
+                uint64_t sum = 0;
+                for (Py_ssize_t i = 0; i < hi; i++) e[i] = (int64_t)(sum += (uint64_t)e[i]);
+            }
+        }
+    return 0;
+}
+
+/* Rows [r0, r1) of a decoded chunk into rows from `out_row` on of the outputs. */
+static void fill_rows(const Clip *c, const int64_t *idx, const int *offsets, const double *steps,
+                      Py_ssize_t L, Py_ssize_t r0, Py_ssize_t r1, Py_ssize_t out_row,
+                      double *rot, double *trans, double *scales) {
+    Py_ssize_t J = c->n_joints;
+    for (Py_ssize_t f = r0; f < r1; f++, out_row++) {
+        double *ro = rot + out_row * J * 4, *tr = trans + out_row * J * 3;
+        double *sc = scales ? scales + out_row * J * 3 : NULL;
+        memcpy(ro, c->rot_base, J * 4 * sizeof(double));
+        memcpy(tr, c->trans_base, J * 3 * sizeof(double));
+        if (sc) memcpy(sc, c->scale_base, J * 3 * sizeof(double));
+        for (int t = 0; t < c->n_animated; t++) {
+            const Animated *a = c->animated + t;
+            const int64_t *e = idx + (Py_ssize_t)t * 3 * L + f;
+            double step = steps[a->code + offsets[t]];
+            double v[3] = {(double)e[0] * step, (double)e[L] * step, (double)e[2 * L] * step};
+            if (a->kind == ROTATION) {
+                double h[3] = {v[0] / 2.0, v[1] / 2.0, v[2] / 2.0}, q[4];
+                quat_exp(h, q);
+                quat_mul(a->ref, q, ro + 4 * a->joint);
+            } else if (a->kind == TRANSLATION) {
+                memcpy(tr + 3 * a->joint, v, sizeof v);
+            } else if (sc) {
+                for (int x = 0; x < 3; x++) sc[3 * a->joint + x] = v[x] + 1.0;
+            }
+        }
+    }
+}
+
+/* --- the Python entry ------------------------------------------------------------------------ */
+
+static PyObject *fail(const char *message) {
+    if (message) PyErr_SetString(PyExc_ValueError, message);
+    return NULL;
+}
+
+static PyObject *decode(PyObject *self, PyObject *args) {
+    Py_buffer clip_buf, steps_buf;
+    int n_joints;
+    PyObject *chunks, *counts;
+    Py_ssize_t start, stop;
+    if (!PyArg_ParseTuple(args, "y*iOOy*nn", &clip_buf, &n_joints, &chunks, &counts, &steps_buf,
+                          &start, &stop))
+        return NULL;
+    PyObject *result = NULL, *rot_b = NULL, *trans_b = NULL, *scale_b = NULL;
+    PyObject *chunk_seq = NULL, *count_seq = NULL;
+    Clip clip;
+    memset(&clip, 0, sizeof clip);
+    int64_t *idx = NULL;
+    Fields fields;
+    memset(&fields, 0, sizeof fields);
+    const double *steps = steps_buf.buf;
+    Reader r;
+    if (steps_buf.len != N_STEPS * (Py_ssize_t)sizeof(double) || n_joints < 0 || start < 0 || stop < start) {
+        PyErr_SetString(PyExc_ValueError, "vbr decode: bad arguments");
+        goto out;
+    }
+    if (reader_init(&r, clip_buf.buf, clip_buf.len)) { fail(r.error); goto out; }
+    int rc = read_clip(&r, n_joints, steps, &clip);
+    if (rc < 0) { fail(r.error); goto out; }
+    if (rc > 0) {
+        PyErr_Format(PyExc_ValueError, "vbr data version %d, this build reads versions 1, 2", clip.version);
+        goto out;
+    }
+    chunk_seq = PySequence_Fast(chunks, "chunks must be a sequence");
+    count_seq = chunk_seq ? PySequence_Fast(counts, "counts must be a sequence") : NULL;
+    if (!count_seq) goto out;
+    Py_ssize_t n_chunks = PySequence_Fast_GET_SIZE(chunk_seq);
+    if (PySequence_Fast_GET_SIZE(count_seq) != n_chunks) {
+        PyErr_SetString(PyExc_ValueError, "vbr decode: one frame count a chunk");
+        goto out;
+    }
+    Py_ssize_t rows = stop - start, J = n_joints;
+    rot_b = PyByteArray_FromStringAndSize(NULL, rows * J * 4 * (Py_ssize_t)sizeof(double));
+    trans_b = PyByteArray_FromStringAndSize(NULL, rows * J * 3 * (Py_ssize_t)sizeof(double));
+    scale_b = clip.has_scales ? PyByteArray_FromStringAndSize(NULL, rows * J * 3 * (Py_ssize_t)sizeof(double))
+                              : (Py_INCREF(Py_None), Py_None);
+    if (!rot_b || !trans_b || !scale_b) goto out;
+    double *rot = (double *)PyByteArray_AS_STRING(rot_b), *trans = (double *)PyByteArray_AS_STRING(trans_b);
+    double *scales = clip.has_scales ? (double *)PyByteArray_AS_STRING(scale_b) : NULL;
+    if (fields_alloc(&fields, clip.n_animated)) { PyErr_NoMemory(); goto out; }
+    Py_ssize_t at = 0, filled = 0;
+    for (Py_ssize_t i = 0; i < n_chunks && at < stop; i++) {
+        Py_ssize_t L = PyLong_AsSsize_t(PySequence_Fast_GET_ITEM(count_seq, i));
+        if (L < 0) {
+            if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "vbr decode: a negative frame count");
+            goto out;
+        }
+        Py_ssize_t r0 = start > at ? start - at : 0, r1 = stop - at < L ? stop - at : L;
+        if (r0 < r1) {
+            Py_buffer b;
+            if (PyObject_GetBuffer(PySequence_Fast_GET_ITEM(chunk_seq, i), &b, PyBUF_SIMPLE)) goto out;
+            Py_ssize_t A = clip.n_animated;
+            int bad = 0;
+            int64_t *grown;
+            if (A) {
+                /* every Rice code past a track's (at most two) heads holds a 1 bit */
+                if (L > 2 && 3 * A * (L - 2) > 8 * b.len) {
+                    PyErr_Format(PyExc_ValueError, "a chunk of %zd bytes cannot hold %zd frames of %zd "
+                                 "animated tracks", b.len, L, A);
+                    bad = 1;
+                } else if (!(grown = realloc(idx, A * 3 * L * sizeof *idx))) {
+                    PyErr_NoMemory();
+                    bad = 1;
+                } else if ((idx = grown), 0) {
+                } else if (reader_init(&r, b.buf, b.len) || read_chunk(&r, &clip, L, r0, r1, idx, &fields)) {
+                    fail(r.error);
+                    bad = 1;
+                }
+            }
+            PyBuffer_Release(&b);
+            if (bad) goto out;
+            fill_rows(&clip, idx, fields.offsets, steps, L, r0, r1, at + r0 - start, rot, trans, scales);
+            filled += r1 - r0;
+        }
+        at += L;
+    }
+    if (filled != rows) {
+        PyErr_Format(PyExc_ValueError, "vbr chunk: decoded %zd frames, expected %zd", filled, rows);
+        goto out;
+    }
+    result = PyTuple_Pack(3, rot_b, trans_b, scale_b);
+out:
+    free(idx);
+    fields_free(&fields);
+    clip_free(&clip);
+    Py_XDECREF(rot_b);
+    Py_XDECREF(trans_b);
+    Py_XDECREF(scale_b);
+    Py_XDECREF(chunk_seq);
+    Py_XDECREF(count_seq);
+    PyBuffer_Release(&clip_buf);
+    PyBuffer_Release(&steps_buf);
+    return result;
+}
+
+static PyMethodDef methods[] = {
+    {"decode", decode, METH_VARARGS,
+     "decode(codec_data, n_joints, chunks, counts, steps, start, stop) -> (rotations, translations, "
+     "scales or None) as float64 bytearrays"},
+    {NULL, NULL, 0, NULL}};
+
+static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "mocapterm._vbr_speedups",
+                                    "The vbr codec's decoder in C.", -1, methods};
+
+PyMODINIT_FUNC PyInit__vbr_speedups(void) { return PyModule_Create(&module); }
