@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mocapterm.codecs import vbr
+from mocapterm.codecs import vbr_decode
 from mocapterm.codecs.container import McZFile
 
 DATA = Path(__file__).parent / "data"
@@ -33,6 +33,11 @@ def _digest(m) -> str:
     return h.hexdigest()
 
 
+@pytest.mark.parametrize("accelerated", [True, False], ids=["c", "numpy"])
 @pytest.mark.parametrize("name", sorted(DIGESTS))
-def test_earlier_stream_versions_decode_unchanged(name):
+def test_earlier_stream_versions_decode_unchanged(name, accelerated, monkeypatch):
+    if accelerated and not vbr_decode.has_accelerator():
+        pytest.skip("the C accelerator is not built")
+    if not accelerated:
+        monkeypatch.setattr(vbr_decode, "_c_decode", None)
     assert _digest(McZFile(DATA / name).read_all()) == DIGESTS[name]
