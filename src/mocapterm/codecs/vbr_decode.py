@@ -32,10 +32,9 @@ def has_accelerator() -> bool:
 
 
 def check_chunks(chunks, chunk_frames: int) -> None:
-    """Each chunk (first frame, frames, bytes) may hold at most ``chunk_frames`` frames, and
-    no more than its bits can code (every sample of an animated track past its first two
-    costs at least one bit a component, so a chunk of n frames holds at least 3 (n - 2)
-    bits a track; the clip's tracks are not known here, so this is the bound for one)."""
+    """Each chunk (first frame, frames, bytes) may hold at most ``chunk_frames`` frames (the
+    clip's parameter, itself at most 2^16). The bound by the chunk's bits needs the clip's
+    tracks: each decoder checks it (``_check_bits``) before it allocates."""
     for first, count, data in chunks:
         if count > chunk_frames:
             raise CodecError(f"the chunk at frame {first} declares {count} frames; this clip's "
