@@ -442,6 +442,114 @@ static void fill_rows(const Clip *c, const int64_t *idx, const int *offsets, con
     }
 }
 
+/* --- the encoder's inner loops -------------------------------------------------------------- */
+
+static inline uint64_t zigzag(int64_t v) { return v >= 0 ? (uint64_t)v << 1 : (((uint64_t)-v) << 1) - 1; }
+
+static inline int bit_length(uint64_t z) { return z ? 64 - __builtin_clzll(z) : 0; }
+
+/* Fewest Rice bits of z[0..n) and the first k that gives them: the cost n (k + 1) +
+ * sum(z >> k) is convex in k, so the scan stops once it rises. */
+static int64_t rice_best(const uint64_t *z, Py_ssize_t n, int *k_out) {
+    int64_t best = -1;
+    int best_k = 0;
+    for (int k = 0; k <= MAX_K; k++) {
+        uint64_t sum = 0;
+        for (Py_ssize_t i = 0; i < n; i++) sum += z[i] >> k;
+        int64_t cost = (int64_t)n * (k + 1) + (int64_t)sum;
+        if (best >= 0 && cost > best) break;
+        if (best < 0 || cost < best) { best = cost; best_k = k; }
+    }
+    *k_out = best_k;
+    return best;
+}
+
+/* The bits of one chunk's indices n[0..L) x 3 (rows of three) under the cheapest order, as
+ * vbr_stream.plan counts them. */
+static int64_t chunk_cost(const int64_t *n, Py_ssize_t L, uint64_t *z) {
+    int64_t best = INT64_MAX;
+    for (int o = 0; o <= 2; o++) {
+        if (o && o >= L) break;
+        int64_t bits = 2 + 5 + 3 * 6;
+        int ks[3];
+        for (int c = 0; c < 3; c++) {
+            /* the o-th differences; the first o are heads (their width), the rest Rice-coded */
+            uint64_t head_max = 0;
+            for (Py_ssize_t i = 0; i < L; i++) {
+                int64_t e = n[3 * i + c];
+                if (o >= 1 && i >= 1) e -= n[3 * (i - 1) + c];
+                if (o >= 2 && i >= 2) e -= n[3 * (i - 1) + c] - n[3 * (i - 2) + c];
+                else if (o >= 2 && i == 1) e -= n[c];
+                uint64_t zz = zigzag(e);
+                if (i < o) { if (zz > head_max) head_max = zz; }
+                else z[i - o] = zz;
+            }
+            bits += (int64_t)o * bit_length(head_max) + rice_best(z, L - o, &ks[c]);
+        }
+        bits += (int64_t)zigzag(ks[1] - ks[0]) + 1 + (int64_t)zigzag(ks[2] - ks[1]) + 1;
+        if (bits < best) best = bits;
+    }
+    return best;
+}
+
+static PyObject *chunk_bits(PyObject *self, PyObject *args) {
+    Py_buffer nb, sb, lb;
+    if (!PyArg_ParseTuple(args, "y*y*y*", &nb, &sb, &lb)) return NULL;
+    PyObject *out = NULL;
+    Py_ssize_t C = sb.len / (Py_ssize_t)sizeof(int64_t), F = nb.len / (3 * (Py_ssize_t)sizeof(int64_t));
+    const int64_t *n = nb.buf, *starts = sb.buf, *lengths = lb.buf;
+    uint64_t *z = NULL;
+    Py_ssize_t longest = 1;
+    if (lb.len != sb.len) { PyErr_SetString(PyExc_ValueError, "chunk_bits: one length a start"); goto done; }
+    for (Py_ssize_t c = 0; c < C; c++) {
+        if (starts[c] < 0 || lengths[c] < 1 || starts[c] + lengths[c] > F) {
+            PyErr_SetString(PyExc_ValueError, "chunk_bits: a chunk outside the samples");
+            goto done;
+        }
+        if (lengths[c] > longest) longest = lengths[c];
+    }
+    z = malloc(longest * sizeof *z);
+    out = PyByteArray_FromStringAndSize(NULL, C * (Py_ssize_t)sizeof(int64_t));
+    if (!z || !out) { Py_CLEAR(out); if (!PyErr_Occurred()) PyErr_NoMemory(); goto done; }
+    int64_t *bits = (int64_t *)PyByteArray_AS_STRING(out);
+    for (Py_ssize_t c = 0; c < C; c++) bits[c] = chunk_cost(n + 3 * starts[c], lengths[c], z);
+done:
+    free(z);
+    PyBuffer_Release(&nb);
+    PyBuffer_Release(&sb);
+    PyBuffer_Release(&lb);
+    return out;
+}
+
+/* ref * exp(n step / 2) of every sample: the decoder's rotations (fill_rows), for the
+ * encoder's trials. */
+static PyObject *rebuild_rotations(PyObject *self, PyObject *args) {
+    Py_buffer nb, sb, rb;
+    if (!PyArg_ParseTuple(args, "y*y*y*", &nb, &sb, &rb)) return NULL;
+    PyObject *out = NULL;
+    Py_ssize_t F = nb.len / (3 * (Py_ssize_t)sizeof(int64_t));
+    if (sb.len != F * (Py_ssize_t)sizeof(double) || rb.len != 4 * (Py_ssize_t)sizeof(double)) {
+        PyErr_SetString(PyExc_ValueError, "rebuild_rotations: one step a sample and one reference");
+        goto done;
+    }
+    out = PyByteArray_FromStringAndSize(NULL, F * 4 * (Py_ssize_t)sizeof(double));
+    if (!out) goto done;
+    const int64_t *n = nb.buf;
+    const double *steps = sb.buf, *ref = rb.buf;
+    double *q = (double *)PyByteArray_AS_STRING(out);
+    for (Py_ssize_t f = 0; f < F; f++) {
+        double step = steps[f], h[3], e[4];
+        for (int x = 0; x < 3; x++) h[x] = (double)n[3 * f + x] * step / 2.0;
+        quat_exp(h, e);
+        quat_mul(ref, e, q + 4 * f);
+    }
+done:
+    PyBuffer_Release(&nb);
+    PyBuffer_Release(&sb);
+    PyBuffer_Release(&rb);
+    return out;
+}
+
 /* --- the Python entry ------------------------------------------------------------------------ */
 
 static PyObject *fail(const char *message) {
@@ -553,6 +661,12 @@ static PyMethodDef methods[] = {
     {"decode", decode, METH_VARARGS,
      "decode(codec_data, n_joints, chunks, counts, steps, start, stop) -> (rotations, translations, "
      "scales or None) as float64 bytearrays"},
+    {"chunk_bits", chunk_bits, METH_VARARGS,
+     "chunk_bits(indices int64 [F, 3], starts int64 [C], lengths int64 [C]) -> int64 bytearray [C]: "
+     "vbr_stream.chunk_bits"},
+    {"rebuild_rotations", rebuild_rotations, METH_VARARGS,
+     "rebuild_rotations(indices int64 [F, 3], steps float64 [F], reference float64 [4]) -> float64 "
+     "bytearray [F, 4]: ref * exp(indices * step / 2)"},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "mocapterm._vbr_speedups",

@@ -21,6 +21,11 @@ import numpy as np
 from ..errors import CodecError
 from .bitstream import BitReader, BitWriter, bit_width, rice_cost, unzigzag, zigzag
 
+try:
+    from .._vbr_speedups import chunk_bits as _c_chunk_bits
+except ImportError:  # not built: the numpy path
+    _c_chunk_bits = None
+
 ORDERS = (0, 1, 2)
 _ORDER_BITS, _K_BITS, _WIDTH_BITS, OFFSET_BITS = 2, 5, 6, 4
 MAX_K = (1 << _K_BITS) - 1
@@ -69,9 +74,14 @@ def _k_step_bits(ks: np.ndarray) -> np.ndarray:
     return (zigzag(np.diff(ks, axis=-1)).astype(np.int64) + 1).sum(axis=-1)
 
 
-def chunk_bits(n: np.ndarray, chunks: list[tuple[int, int]]) -> np.ndarray:
+def chunk_bits(n: np.ndarray, chunks: list[tuple[int, int]], accelerated: bool = True) -> np.ndarray:
     """``plan(n[a:b]).bits`` of every chunk [C], computed for all chunks at once (the
-    search's cost of a track on a grid)."""
+    search's cost of a track on a grid): in C when the accelerator is built, else numpy."""
+    if accelerated and _c_chunk_bits is not None and chunks:
+        bounds = np.array(chunks, np.int64)
+        out = _c_chunk_bits(np.ascontiguousarray(n, np.int64), bounds[:, 0].copy(),
+                            (bounds[:, 1] - bounds[:, 0]).copy())
+        return np.frombuffer(out, np.int64)
     return _batch(n, chunks)[0].min(axis=0)
 
 

@@ -20,6 +20,11 @@ import numpy as np
 
 from ..core import quat
 
+try:
+    from .._vbr_speedups import rebuild_rotations as _c_rebuild_rotations
+except ImportError:  # not built: the numpy path
+    _c_rebuild_rotations = None
+
 ROTATION, TRANSLATION, SCALE = 0, 1, 2
 DEFAULT, CONSTANT, ANIMATED = 0, 1, 2
 STEP_BASE = 2.0 ** -30
@@ -99,10 +104,9 @@ class Track:
         """Grid indices and decoded samples for a step (a number, or one a frame [F, 1]);
         the decoder's arithmetic (``rebuild_animated``)."""
         n = np.round(self.relative / step).astype(np.int64)
-        v = n * step
         if self.kind == ROTATION:
-            return n, quat.mul(self._ref_q[None], quat.exp(v / 2.0))
-        return n, v + (1.0 if self.kind == SCALE else 0.0)
+            return n, rebuild_rotations(n, step, self._ref_q)
+        return n, n * step + (1.0 if self.kind == SCALE else 0.0)
 
     def _rebuild_constant(self, c: np.ndarray, step: float, n_frames: int) -> np.ndarray:
         return np.broadcast_to(rebuild_constant(self.kind, c, step), (n_frames, 4 if self.kind == ROTATION else 3))
@@ -114,6 +118,16 @@ def rebuild_constant(kind: int, c: np.ndarray, step: float) -> np.ndarray:
     if kind == ROTATION:
         return quat.exp(v / 2.0)
     return v + (1.0 if kind == SCALE else 0.0)
+
+
+def rebuild_rotations(n: np.ndarray, step, ref_q: np.ndarray, accelerated: bool = True) -> np.ndarray:
+    """ref_q exp(n step / 2) of one track's indices n [F, 3] (step: a number or one a frame
+    [F, 1]): ``rebuild_animated``'s arithmetic, in C when the accelerator is built."""
+    if accelerated and _c_rebuild_rotations is not None and len(n):
+        steps = np.ascontiguousarray(np.broadcast_to(np.asarray(step, np.float64).reshape(-1), (len(n),)))
+        out = _c_rebuild_rotations(np.ascontiguousarray(n, np.int64), steps, np.ascontiguousarray(ref_q, np.float64))
+        return np.frombuffer(out, np.float64).reshape(len(n), 4)
+    return quat.mul(ref_q[None], quat.exp(n * np.asarray(step, np.float64) / 2.0))
 
 
 def rebuild_animated(kind: int, n: np.ndarray, step, ref: np.ndarray | None) -> np.ndarray:
