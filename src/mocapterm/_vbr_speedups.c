@@ -550,6 +550,243 @@ done:
     return out;
 }
 
+/* --- the encoder's error probe: one track's rigid move of its subtree (vbr_probe) ------------ */
+
+/* Rows of the rotation matrix of a unit quaternion: a row vector v times it is v rotated
+ * (vbr_probe._axes). */
+static inline void quat_axes(const double *q, double m[3][3]) {
+    double w = q[0], x = q[1], y = q[2], z = q[3];
+    m[0][0] = 1.0 - 2.0 * (y * y + z * z);
+    m[0][1] = 2.0 * (x * y + w * z);
+    m[0][2] = 2.0 * (x * z - w * y);
+    m[1][0] = 2.0 * (x * y - w * z);
+    m[1][1] = 1.0 - 2.0 * (x * x + z * z);
+    m[1][2] = 2.0 * (y * z + w * x);
+    m[2][0] = 2.0 * (x * z + w * y);
+    m[2][1] = 2.0 * (y * z - w * x);
+    m[2][2] = 1.0 - 2.0 * (x * x + y * y);
+}
+
+typedef struct {
+    Py_buffer b[16];
+    int n;
+} Buffers;
+
+static void buffers_release(Buffers *B) {
+    for (int i = 0; i < B->n; i++) PyBuffer_Release(&B->b[i]);
+    B->n = 0;
+}
+
+/* A C-contiguous buffer of at least `bytes` bytes (writable if asked), or NULL with an error. */
+static void *buffer_of(Buffers *B, PyObject *o, Py_ssize_t bytes, int writable, const char *what) {
+    Py_buffer *b = &B->b[B->n];
+    if (PyObject_GetBuffer(o, b, (writable ? PyBUF_WRITABLE : 0) | PyBUF_C_CONTIGUOUS)) return NULL;
+    B->n++;
+    if (b->len < bytes) {
+        PyErr_Format(PyExc_ValueError, "probe: %s holds %zd bytes, expected %zd", what, b->len, bytes);
+        return NULL;
+    }
+    return b->buf;
+}
+
+/* Largest vertex error (squared) of joint s on frame f with the move applied. */
+static inline double moved_error2(const double *verts, const double *target, const double *p0,
+                                  const double *p1, double m[3][3], Py_ssize_t at, double *out) {
+    double worst = 0.0;
+    for (int a = 0; a < 3; a++) {
+        const double *v = verts + at + 3 * a, *g = target + at + 3 * a;
+        double rel[3] = {v[0] - p0[0], v[1] - p0[1], v[2] - p0[2]}, e = 0.0;
+        for (int k = 0; k < 3; k++) {
+            double moved = rel[0] * m[0][k] + rel[1] * m[1][k] + rel[2] * m[2][k] + p1[k];
+            if (out) out[3 * a + k] = moved;
+            double d = moved - g[k];
+            e += d * d;
+        }
+        if (e > worst) worst = e;
+    }
+    return worst;
+}
+
+/* rigid_trial(J, pos, rot, wscale|None, errors, reach, origin, verts, target, r, t, joint,
+ *             parent, sub, frames|None, limit) -> (err [F], d [F, 4], p0 [F, 3], p1 [F, 3])
+ * The errors of joint's subtree `sub` (int64 joints) with its local rotation r [F, 4] and
+ * translation t [F, 3]: vbr_probe.Probe._rigid_trial (frames None: every frame, one verdict,
+ * measuring the riskiest frames first). */
+static PyObject *rigid_trial(PyObject *self, PyObject *args) {
+    Py_ssize_t J, joint, parent;
+    PyObject *o[13];
+    double limit;
+    if (!PyArg_ParseTuple(args, "nOOOOOOOOOOnnOOd", &J, &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6],
+                          &o[7], &o[8], &o[9], &joint, &parent, &o[10], &o[11], &limit))
+        return NULL;
+    Buffers B = {.n = 0};
+    PyObject *err_b = NULL, *d_b = NULL, *p0_b = NULL, *p1_b = NULL, *result = NULL;
+    double *risk = NULL;
+    Py_ssize_t *check = NULL;
+    Py_ssize_t F = PyObject_Length(o[8]);     /* r: [F, 4] */
+    if (F < 0) return NULL;
+    const double *pos = buffer_of(&B, o[0], F * J * 3 * 8, 0, "pos");
+    const double *rot = pos ? buffer_of(&B, o[1], F * J * 4 * 8, 0, "rot") : NULL;
+    const double *wscale = rot && o[2] != Py_None ? buffer_of(&B, o[2], F * J * 3 * 8, 0, "wscale") : NULL;
+    if (rot && o[2] != Py_None && !wscale) goto out;
+    const double *errors = rot ? buffer_of(&B, o[3], F * J * 8, 0, "errors") : NULL;
+    const double *reach = errors ? buffer_of(&B, o[4], F * J * 8, 0, "reach") : NULL;
+    const double *origin = reach ? buffer_of(&B, o[5], F * J * 3 * 8, 0, "origin") : NULL;
+    const double *verts = origin ? buffer_of(&B, o[6], F * J * 9 * 8, 0, "verts") : NULL;
+    const double *target = verts ? buffer_of(&B, o[7], F * J * 9 * 8, 0, "target") : NULL;
+    const double *r = target ? buffer_of(&B, o[8], F * 4 * 8, 0, "r") : NULL;
+    const double *t = r ? buffer_of(&B, o[9], F * 3 * 8, 0, "t") : NULL;
+    const int64_t *sub = t ? buffer_of(&B, o[10], 0, 0, "sub") : NULL;
+    if (!sub) goto out;
+    Py_ssize_t S = B.b[B.n - 1].len / 8, n_frames = F;
+    const int64_t *frames = NULL;
+    if (o[11] != Py_None) {
+        if (!(frames = buffer_of(&B, o[11], 0, 0, "frames"))) goto out;
+        n_frames = B.b[B.n - 1].len / 8;
+    }
+    if (joint < 0 || joint >= J || parent >= joint || S < 1) {
+        PyErr_SetString(PyExc_ValueError, "probe: bad joint");
+        goto out;
+    }
+    for (Py_ssize_t i = 0; i < S; i++)
+        if (sub[i] < 0 || sub[i] >= J) { PyErr_SetString(PyExc_ValueError, "probe: bad subtree"); goto out; }
+    for (Py_ssize_t i = 0; frames && i < n_frames; i++)
+        if (frames[i] < 0 || frames[i] >= F) { PyErr_SetString(PyExc_ValueError, "probe: bad frame"); goto out; }
+    err_b = PyByteArray_FromStringAndSize(NULL, F * 8);
+    d_b = PyByteArray_FromStringAndSize(NULL, F * 4 * 8);
+    p0_b = PyByteArray_FromStringAndSize(NULL, F * 3 * 8);
+    p1_b = PyByteArray_FromStringAndSize(NULL, F * 3 * 8);
+    risk = malloc((F ? F : 1) * sizeof *risk);
+    check = malloc((F ? F : 1) * sizeof *check);
+    if (!err_b || !d_b || !p0_b || !p1_b || !risk || !check) { if (!PyErr_Occurred()) PyErr_NoMemory(); goto out; }
+    double *err = (double *)PyByteArray_AS_STRING(err_b), *d = (double *)PyByteArray_AS_STRING(d_b);
+    double *p0 = (double *)PyByteArray_AS_STRING(p0_b), *p1 = (double *)PyByteArray_AS_STRING(p1_b);
+    const double sure = limit * (1 - 1e-9);
+    Py_ssize_t n_check = 0;
+    for (Py_ssize_t f = 0; f < F; f++) {
+        double r1[4], mp[3][3], tt[3] = {t[3 * f], t[3 * f + 1], t[3 * f + 2]};
+        const double *rf = r + 4 * f;
+        if (parent < 0) {
+            memcpy(r1, rf, sizeof r1);
+            memcpy(p1 + 3 * f, tt, sizeof tt);
+        } else {
+            const double *rp = rot + (f * J + parent) * 4, *pp = pos + (f * J + parent) * 3;
+            if (wscale)
+                for (int k = 0; k < 3; k++) tt[k] *= wscale[(f * J + parent) * 3 + k];
+            quat_mul(rp, rf, r1);
+            quat_axes(rp, mp);
+            for (int k = 0; k < 3; k++) p1[3 * f + k] = pp[k] + (tt[0] * mp[0][k] + tt[1] * mp[1][k] + tt[2] * mp[2][k]);
+        }
+        const double *rj = rot + (f * J + joint) * 4;
+        double cj[4] = {rj[0], -rj[1], -rj[2], -rj[3]};
+        quat_mul(r1, cj, d + 4 * f);
+        memcpy(p0 + 3 * f, pos + (f * J + joint) * 3, 3 * sizeof(double));
+        err[f] = 0.0;
+    }
+    /* |new - target| <= |now - target| + how far the vertex moves (vbr_probe) */
+    for (Py_ssize_t i = 0; i < n_frames; i++) {
+        Py_ssize_t f = frames ? frames[i] : i;
+        double now = 0.0;
+        for (Py_ssize_t s = 0; s < S; s++) if (errors[f * J + sub[s]] > now) now = errors[f * J + sub[s]];
+        const double *q = d + 4 * f, *a = p0 + 3 * f, *b = p1 + 3 * f, *g = origin + (f * J + joint) * 3;
+        double off = sqrt((g[0] - a[0]) * (g[0] - a[0]) + (g[1] - a[1]) * (g[1] - a[1]) + (g[2] - a[2]) * (g[2] - a[2]));
+        double far = reach[f * J + joint] + now + off;
+        double chord = 2.0 * sqrt(q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+        double shift = sqrt((b[0] - a[0]) * (b[0] - a[0]) + (b[1] - a[1]) * (b[1] - a[1]) + (b[2] - a[2]) * (b[2] - a[2]));
+        risk[f] = now + (shift + chord * far);
+        if (risk[f] > sure) check[n_check++] = f;
+    }
+    Py_ssize_t first = 0;
+    if (!frames && n_check > 32) {
+        /* most trials are refused, mostly on their riskiest frames: measure 8 of those first */
+        for (; first < 8; first++) {
+            Py_ssize_t top = first;
+            for (Py_ssize_t i = first + 1; i < n_check; i++) if (risk[check[i]] > risk[check[top]]) top = i;
+            Py_ssize_t tmp = check[first]; check[first] = check[top]; check[top] = tmp;
+        }
+    }
+    for (Py_ssize_t i = 0; i < n_check; i++) {
+        Py_ssize_t f = check[i];
+        double m[3][3], worst = 0.0;
+        quat_axes(d + 4 * f, m);
+        for (Py_ssize_t s = 0; s < S; s++) {
+            double e = moved_error2(verts, target, p0 + 3 * f, p1 + 3 * f, m, (f * J + sub[s]) * 9, NULL);
+            if (e > worst) worst = e;
+        }
+        err[f] = sqrt(worst);
+        if (first && i == first - 1) {
+            int over = 0;
+            for (Py_ssize_t k = 0; k < first; k++) over |= err[check[k]] > limit;
+            if (over) break;
+        }
+    }
+    result = PyTuple_Pack(4, err_b, d_b, p0_b, p1_b);
+out:
+    free(risk);
+    free(check);
+    Py_XDECREF(err_b);
+    Py_XDECREF(d_b);
+    Py_XDECREF(p0_b);
+    Py_XDECREF(p1_b);
+    buffers_release(&B);
+    return result;
+}
+
+/* rigid_keep(J, verts, target, errors, pos, rot, d, p0, p1, sub, frames|None): the move of a
+ * kept trial applied in place to the subtree's vertices, errors, positions and rotations. */
+static PyObject *rigid_keep(PyObject *self, PyObject *args) {
+    Py_ssize_t J;
+    PyObject *o[10];
+    if (!PyArg_ParseTuple(args, "nOOOOOOOOOO", &J, &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6], &o[7],
+                          &o[8], &o[9]))
+        return NULL;
+    Buffers B = {.n = 0};
+    PyObject *result = NULL;
+    Py_ssize_t F = PyObject_Length(o[5]);
+    if (F < 0) return NULL;
+    F /= 4 * 8;     /* d: the bytearray of F quaternions rigid_trial gave */
+    double *verts = buffer_of(&B, o[0], F * J * 9 * 8, 1, "verts");
+    const double *target = verts ? buffer_of(&B, o[1], F * J * 9 * 8, 0, "target") : NULL;
+    double *errors = target ? buffer_of(&B, o[2], F * J * 8, 1, "errors") : NULL;
+    double *pos = errors ? buffer_of(&B, o[3], F * J * 3 * 8, 1, "pos") : NULL;
+    double *rot = pos ? buffer_of(&B, o[4], F * J * 4 * 8, 1, "rot") : NULL;
+    const double *d = rot ? buffer_of(&B, o[5], F * 4 * 8, 0, "d") : NULL;
+    const double *p0 = d ? buffer_of(&B, o[6], F * 3 * 8, 0, "p0") : NULL;
+    const double *p1 = p0 ? buffer_of(&B, o[7], F * 3 * 8, 0, "p1") : NULL;
+    const int64_t *sub = p1 ? buffer_of(&B, o[8], 0, 0, "sub") : NULL;
+    if (!sub) goto out;
+    Py_ssize_t S = B.b[B.n - 1].len / 8, n_frames = F;
+    const int64_t *frames = NULL;
+    if (o[9] != Py_None) {
+        if (!(frames = buffer_of(&B, o[9], 0, 0, "frames"))) goto out;
+        n_frames = B.b[B.n - 1].len / 8;
+    }
+    for (Py_ssize_t i = 0; i < S; i++)
+        if (sub[i] < 0 || sub[i] >= J) { PyErr_SetString(PyExc_ValueError, "probe: bad subtree"); goto out; }
+    for (Py_ssize_t i = 0; frames && i < n_frames; i++)
+        if (frames[i] < 0 || frames[i] >= F) { PyErr_SetString(PyExc_ValueError, "probe: bad frame"); goto out; }
+    for (Py_ssize_t i = 0; i < n_frames; i++) {
+        Py_ssize_t f = frames ? frames[i] : i;
+        double m[3][3];
+        quat_axes(d + 4 * f, m);
+        for (Py_ssize_t s = 0; s < S; s++) {
+            Py_ssize_t js = f * J + sub[s];
+            double moved[9], q[4];
+            errors[js] = sqrt(moved_error2(verts, target, p0 + 3 * f, p1 + 3 * f, m, js * 9, moved));
+            memcpy(verts + js * 9, moved, sizeof moved);
+            double *x = pos + js * 3, rel[3] = {x[0] - p0[3 * f], x[1] - p0[3 * f + 1], x[2] - p0[3 * f + 2]};
+            for (int k = 0; k < 3; k++) x[k] = rel[0] * m[0][k] + rel[1] * m[1][k] + rel[2] * m[2][k] + p1[3 * f + k];
+            quat_mul(d + 4 * f, rot + js * 4, q);
+            memcpy(rot + js * 4, q, sizeof q);
+        }
+    }
+    result = Py_None;
+    Py_INCREF(result);
+out:
+    buffers_release(&B);
+    return result;
+}
+
 /* --- the Python entry ------------------------------------------------------------------------ */
 
 static PyObject *fail(const char *message) {
@@ -667,6 +904,11 @@ static PyMethodDef methods[] = {
     {"rebuild_rotations", rebuild_rotations, METH_VARARGS,
      "rebuild_rotations(indices int64 [F, 3], steps float64 [F], reference float64 [4]) -> float64 "
      "bytearray [F, 4]: ref * exp(indices * step / 2)"},
+    {"rigid_trial", rigid_trial, METH_VARARGS,
+     "rigid_trial(J, pos, rot, wscale, errors, reach, origin, verts, target, r, t, joint, parent, sub, "
+     "frames, limit) -> (err, d, p0, p1): vbr_probe's trial of one rigid move"},
+    {"rigid_keep", rigid_keep, METH_VARARGS,
+     "rigid_keep(J, verts, target, errors, pos, rot, d, p0, p1, sub, frames): a kept move, in place"},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "mocapterm._vbr_speedups",

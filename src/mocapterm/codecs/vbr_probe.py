@@ -18,6 +18,10 @@ from scratch (the search calls it between passes, so rounding does not accumulat
 
 Vertices are the joint's position plus its rotation matrix columns times shell x world
 scale (the points of ``metrics.vertex_positions``, without a quaternion rotation per vertex).
+
+The rigid trial and the keeping of its move run in C when the accelerator is built
+(``_vbr_speedups.rigid_trial``, ``rigid_keep``): the same arithmetic frame by frame, without
+numpy's temporaries; tests check that the encoder writes the same bytes either way.
 """
 
 from __future__ import annotations
@@ -27,6 +31,11 @@ import numpy as np
 from ..core import quat
 from . import metrics
 from .vbr_tracks import ROTATION, SCALE, TRANSLATION
+
+try:
+    from .._vbr_speedups import rigid_keep as _c_rigid_keep, rigid_trial as _c_rigid_trial
+except ImportError:  # not built: the numpy path
+    _c_rigid_keep = _c_rigid_trial = None
 
 
 _FIRST = 8                                    # frames a trial measures before the rest
@@ -107,18 +116,20 @@ class Probe:
     """The candidate's local tracks, their world transforms, vertices and errors, and the
     test of one changed track."""
 
-    def __init__(self, parents, shell, target, origin, local: dict, eps: float):
+    def __init__(self, parents, shell, target, origin, local: dict, eps: float, accelerated: bool = True):
         self.parents = np.asarray(parents, np.int64)
         self.shell = shell
-        self.target = target                      # [F, J, 3, 3] the original's vertices
-        self.origin = origin                      # [F, J, 3] the original's joint positions
+        self.target = np.ascontiguousarray(target, np.float64)   # [F, J, 3, 3] the original's vertices
+        self.origin = np.ascontiguousarray(origin, np.float64)   # [F, J, 3] the original's joint positions
         self.local = local                        # kind -> [F, J, C] (SCALE may be None)
         # A hair under the bound: the rounding of cached transforms (kept rigid moves add up
         # to ~1e-11 cm between refreshes on metre-scale takes) never tips a decode over.
         self._limit = eps * (1 - 1e-7)
         self._subtree = _subtrees(self.parents)
+        self._members = [np.arange(len(self.parents), dtype=np.int64)[s] for s in self._subtree]
+        self._accelerated = accelerated
         self._sub_parents: dict[int, np.ndarray] = {}
-        self._reach = self._reaches()
+        self._reach = np.ascontiguousarray(self._reaches())
         self.refresh()
 
     @classmethod
@@ -155,8 +166,11 @@ class Probe:
         l = self.local
         self.pos, self.rot, self.wscale = metrics.object_transforms(
             self.parents, l[ROTATION], l[TRANSLATION], l[SCALE])
-        self.verts = vertices(self.pos, self.rot, self.wscale, self.shell)
-        self.errors = _joint_errors(self.verts, self.target)          # [F, J]
+        self.verts = np.ascontiguousarray(vertices(self.pos, self.rot, self.wscale, self.shell))
+        self.errors = np.ascontiguousarray(_joint_errors(self.verts, self.target))          # [F, J]
+        # contiguous: the C trial reads and writes them in place
+        self.pos, self.rot = np.ascontiguousarray(self.pos), np.ascontiguousarray(self.rot)
+        self.wscale = None if self.wscale is None else np.ascontiguousarray(self.wscale)
 
     def feasible(self) -> bool:
         return self.errors.max(initial=0.0) <= self._limit
@@ -189,7 +203,26 @@ class Probe:
         over the bound), and a function that keeps the change on some frames."""
         if kind == SCALE:
             return self._fk_trial(kind, joint, values)
+        if self._accelerated and _c_rigid_trial is not None:
+            return self._rigid_trial_c(kind, joint, values, frames)
         return self._rigid_trial(kind, joint, values, frames)
+
+    def _rigid_trial_c(self, kind: int, joint: int, values: np.ndarray, frames):
+        """``_rigid_trial`` in C: the same move, bound and measurement."""
+        r = values if kind == ROTATION else self.local[ROTATION][:, joint]
+        t = values if kind == TRANSLATION else self.local[TRANSLATION][:, joint]
+        sub = self._members[joint]
+        err, d, p0, p1 = _c_rigid_trial(
+            len(self.parents), self.pos, self.rot, self.wscale, self.errors, self._reach, self.origin,
+            self.verts, self.target, np.ascontiguousarray(r, np.float64), np.ascontiguousarray(t, np.float64),
+            joint, int(self.parents[joint]), sub, None if isinstance(frames, slice) else frames.astype(np.int64),
+            self._limit)
+
+        def keep(frames):
+            self.local[kind][frames, joint] = values[frames]
+            _c_rigid_keep(len(self.parents), self.verts, self.target, self.errors, self.pos, self.rot, d, p0, p1,
+                          sub, None if isinstance(frames, slice) else np.asarray(frames, np.int64))
+        return np.frombuffer(err, np.float64), keep
 
     def _rigid_trial(self, kind: int, joint: int, values: np.ndarray, frames):
         sub, p = self._subtree[joint], int(self.parents[joint])

@@ -1,0 +1,37 @@
+"""The vbr encoder's C helpers (bit counts, rotation rebuilds, the probe's rigid trials)
+make the same choices as numpy: the streams are byte for byte the same either way."""
+
+from __future__ import annotations
+
+import warnings
+
+import pytest
+
+import mocapterm
+from mocapterm.codecs import get_codec, vbr_probe, vbr_stream, vbr_tracks
+
+from .conftest import corpus_files
+
+CLIPS = [p for p in corpus_files("acl", "*.acl.sjson") if p.name != "format_reference.acl.sjson"]
+CLIPS += corpus_files("bvh", "131_01.bvh", "Brekel_03_11_2016_15_47_42_body1.bvh", "bandai_kick_normal_001.bvh")
+BVH_FRAMES = 200
+
+built = vbr_probe._c_rigid_trial is not None and vbr_stream._c_chunk_bits is not None \
+    and vbr_tracks._c_rebuild_rotations is not None
+
+
+@pytest.mark.skipif(not built, reason="the C accelerator is not built")
+@pytest.mark.parametrize("path", CLIPS, ids=lambda p: p.name)
+def test_c_helpers_write_the_numpy_encoders_bytes(path, monkeypatch):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        m = mocapterm.load(path)
+    m = m.slice(0, min(m.n_frames, BVH_FRAMES)) if path.suffix == ".bvh" else m
+    codec = get_codec("vbr")
+    p = codec.resolve({})
+    fast = codec.encode(m, p)
+    monkeypatch.setattr(vbr_probe, "_c_rigid_trial", None)
+    monkeypatch.setattr(vbr_stream, "_c_chunk_bits", None)
+    monkeypatch.setattr(vbr_tracks, "_c_rebuild_rotations", None)
+    slow = codec.encode(m, p)
+    assert (fast.codec_data, fast.chunks, fast.chunk_frames) == (slow.codec_data, slow.chunks, slow.chunk_frames)
