@@ -125,22 +125,39 @@ static inline uint64_t load_be(const uint8_t *p) {
     return __builtin_bswap64(v);
 }
 
-/* n Rice codes of parameter k, zigzag-decoded into e. The fast loop runs while its 8-byte
- * loads stay inside the buffer and every code's quotient lies in the loaded word; the rest
- * (and every error) goes through read_unary and read_fixed. */
+/* n Rice codes of parameter k, zigzag-decoded into e. The fast loop keeps each stream's next
+ * bits in a word (the bits past the valid ones are zeros, so a word of zeros means "reload")
+ * while its 8-byte loads stay inside the buffer; the rest (and every error) goes through
+ * read_unary and read_fixed. */
 static int read_rice(Reader *r, int k, int64_t *e, Py_ssize_t n) {
     const uint8_t *d = r->d;
     Py_ssize_t up = r->upos, fp = r->fpos, i = 0;
     const Py_ssize_t last = r->nbytes - 8;         /* the last byte an 8-byte load may start at */
-    for (; i < n && (up >> 3) <= last && (fp >> 3) <= last && fp + k <= r->fend; i++) {
-        uint64_t x = load_be(d + (up >> 3)) << (up & 7);
-        if (!x) break;
-        Py_ssize_t one = up + __builtin_clzll(x);
-        if (one >= r->uend) break;
-        uint64_t low = k ? (load_be(d + (fp >> 3)) << (fp & 7)) >> (64 - k) : 0;
-        e[i] = unzigzag(((uint64_t)(one - up) << k) | low);
-        up = one + 1;
+    uint64_t uw = 0, fw = 0;
+    int favail = 0;
+    for (; i < n; i++) {
+        if (!uw) {
+            if ((up >> 3) > last) break;
+            uw = load_be(d + (up >> 3)) << (up & 7);
+            if (!uw) break;                            /* a code longer than the word */
+        }
+        int z = __builtin_clzll(uw);
+        if (up + z >= r->uend || fp + k > r->fend) break;
+        uint64_t low = 0;
+        if (k) {
+            if (favail < k) {
+                if ((fp >> 3) > last) break;
+                fw = load_be(d + (fp >> 3)) << (fp & 7);
+                favail = 64 - (int)(fp & 7);
+            }
+            low = fw >> (64 - k);
+            fw <<= k;
+            favail -= k;
+        }
+        e[i] = unzigzag(((uint64_t)z << k) | low);
+        up += z + 1;
         fp += k;
+        uw = z == 63 ? 0 : uw << (z + 1);
     }
     r->upos = up;
     r->fpos = fp;

@@ -73,14 +73,17 @@ class VBRCodec(Codec):
     def decode_frames(self, header, params, codec_data: bytes, chunks, start: int, stop: int):
         """Rows [start, stop) of the chunks' frames: only those rows are rebuilt (the C
         decoder; the numpy one decodes the chunks and slices)."""
+        check_chunks(chunks, self._chunk_frames(params))
+        n_joints = header.skeleton.n_joints
+        arrays = decode(codec_data, n_joints, chunks, start, stop)
+        return check_frames(arrays, len(arrays[0]), n_joints, "vbr chunk")
+
+    def _chunk_frames(self, params: dict) -> int:
+        """The clip's chunk size, as its file gives it (checked: it bounds every chunk)."""
         try:
-            chunk_frames = self.resolve(params)["chunk_frames"]
+            return self.parameters["chunk_frames"].check("chunk_frames", params.get("chunk_frames", 64))
         except UsageError as exc:
             raise CodecError(f"the clip's vbr parameters are not valid: {exc}") from None
-        check_chunks(chunks, chunk_frames)
-        arrays = decode(codec_data, header.skeleton.n_joints, chunks, start, stop)
-        return check_frames(arrays, max(0, min(stop, sum(c[1] for c in chunks)) - start),
-                            header.skeleton.n_joints, "vbr chunk")
 
 
 @hookimpl

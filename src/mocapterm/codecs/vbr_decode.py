@@ -46,26 +46,26 @@ def decode(codec_data: bytes, n_joints: int, chunks, start: int = 0, stop: int |
     """Rows [start, stop) of the frames of consecutive chunks (first frame, frames, bytes),
     counted from the first chunk's first frame: rotations [N, J, 4], translations [N, J, 3],
     scales [N, J, 3] or None. ``accelerated=False`` forces the numpy decoder."""
-    total = sum(c[1] for c in chunks)
+    counts = [c[1] for c in chunks]
+    total = sum(counts)
     stop = total if stop is None else min(stop, total)
     start = min(max(start, 0), stop)
     if accelerated and _c_decode is not None:
-        return _decode_c(codec_data, n_joints, chunks, start, stop)
+        return _decode_c(codec_data, n_joints, chunks, counts, start, stop)
     arrays = _decode_numpy(codec_data, n_joints, chunks)
     if (start, stop) == (0, total):
         return arrays
     return tuple(None if a is None else a[start:stop].copy() for a in arrays)
 
 
-def _decode_c(codec_data, n_joints, chunks, start, stop):
+def _decode_c(codec_data, n_joints, chunks, counts, start, stop):
     try:
-        rot, trans, scales = _c_decode(codec_data, n_joints, [c[2] for c in chunks], [c[1] for c in chunks],
-                                       STEPS, start, stop)
+        rot, trans, scales = _c_decode(codec_data, n_joints, [c[2] for c in chunks], counts, STEPS, start, stop)
     except ValueError as exc:
         raise CodecError(str(exc)) from None
-    n = stop - start
-    as_array = lambda b, c: np.frombuffer(b, np.float64).reshape(n, n_joints, c)   # noqa: E731
-    return as_array(rot, 4), as_array(trans, 3), None if scales is None else as_array(scales, 3)
+    shape = (stop - start, n_joints)
+    return (np.frombuffer(rot, np.float64).reshape(shape + (4,)), np.frombuffer(trans, np.float64).reshape(shape + (3,)),
+            None if scales is None else np.frombuffer(scales, np.float64).reshape(shape + (3,)))
 
 
 def _decode_numpy(codec_data, n_joints, chunks):
