@@ -14,6 +14,7 @@ The grid step is a power of two in eighths of an octave: one byte names it.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -37,6 +38,10 @@ MAX_INDEX = 2.0 ** 40          # grid indices stay far inside int64
 
 def step_of(code) -> np.ndarray | float:
     return STEP_BASE * 2.0 ** (np.asarray(code, dtype=np.float64) / STEPS_PER_OCTAVE)
+
+
+# step_of(code) of every code as Python floats (equal to numpy's: the quantizer's scalar steps)
+_STEP_LIST = [float(s) for s in STEP_BASE * 2.0 ** (np.arange(MAX_CODE + 1, dtype=np.float64) / STEPS_PER_OCTAVE)]
 
 
 def code_for_step(step: float) -> int:
@@ -76,18 +81,19 @@ class Track:
         else:
             self.vectors = np.asarray(values, dtype=np.float64) - (1.0 if kind == SCALE else 0.0)
             self.relative = self.vectors
-        self._lo, self._hi = (self.vectors.min(axis=0), self.vectors.max(axis=0)) if len(self.vectors) else (0, 0)
+        lo, hi = (self.vectors.min(axis=0), self.vectors.max(axis=0)) if len(self.vectors) else (np.zeros(3), np.zeros(3))
+        self._cell = float((hi - lo).max())                 # a grid step at least this is one cell
+        self._mid = (lo + hi) / 2.0
         self._ref_q = ref_to_quat(self.ref) if kind == ROTATION else None
         span = np.abs(self.relative).max() if self.relative.size else 0.0
         span = max(span, np.abs(self.vectors).max() if self.vectors.size else 0.0)
         self.min_code = code_for_step(span / MAX_INDEX) + 1 if span > 0 else 0
 
     def quantize(self, code: int) -> Quantized:
-        code = int(np.clip(max(code, self.min_code), 0, MAX_CODE))
-        step = float(step_of(code))
-        lo, hi = self._lo, self._hi
-        if np.all(hi - lo <= step):                           # one grid cell: constant
-            c = np.round((lo + hi) / 2.0 / step).astype(np.int64)
+        code = min(max(int(code), self.min_code, 0), MAX_CODE)
+        step = _STEP_LIST[code]
+        if self._cell <= step:                                # one grid cell: constant
+            c = np.round(self._mid / step).astype(np.int64)
             kind = DEFAULT if not c.any() else CONSTANT
             return Quantized(kind, code, constant=c, decoded=self._rebuild_constant(c, step, len(self.vectors)))
         n, decoded = self._on_grid(step)
@@ -114,9 +120,12 @@ class Track:
 
 def rebuild_constant(kind: int, c: np.ndarray, step: float) -> np.ndarray:
     """The decoded value of a constant track: a quaternion [4] or a vector [3]."""
+    if kind == ROTATION:                  # quat.exp(c step / 2), its arithmetic in scalars
+        h0, h1, h2 = (float(x) * step / 2.0 for x in c)
+        a = math.sqrt(h0 * h0 + h1 * h1 + h2 * h2)
+        sinc = 1.0 if a < quat._EPS else math.sin(a) / a
+        return np.array([math.cos(a), h0 * sinc, h1 * sinc, h2 * sinc])
     v = np.asarray(c, dtype=np.float64) * step
-    if kind == ROTATION:
-        return quat.exp(v / 2.0)
     return v + (1.0 if kind == SCALE else 0.0)
 
 
