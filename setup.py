@@ -6,8 +6,9 @@ setup(
     ext_modules=[
         Extension("mocapterm._speedups", ["src/mocapterm/_speedups.c"], optional=True,
                   extra_compile_args=["-O3"]),
-        # -ffp-contract=off: no fused multiply-adds, so decodes equal the numpy decoder's
+        # -ffp-contract=off: no fused multiply-adds, so decodes equal the numpy decoder's;
+        # -fno-math-errno: sqrt inline (its results are the same)
         Extension("mocapterm._vbr_speedups", ["src/mocapterm/_vbr_speedups.c"], optional=True,
-                  extra_compile_args=["-O3", "-ffp-contract=off"]),
+                  extra_compile_args=["-O3", "-ffp-contract=off", "-fno-math-errno"]),
     ],
 )

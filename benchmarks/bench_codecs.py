@@ -77,7 +77,19 @@ def _parts(enc):
     return [(int(a), n, c) for a, n, c in zip(enc.chunk_starts(), enc.chunk_frames, enc.chunks)]
 
 
-def _random_pose_seconds(codec, header, params, enc, count: int = POSES) -> float:
+def cpu_best_of(fn, repeat: int = 5) -> float:
+    """Best CPU time of `repeat` runs (seconds): this process's own time, so the other jobs
+    of a shared machine count less than in wall time (``best_of``)."""
+    fn()
+    best = float("inf")
+    for _ in range(repeat):
+        t = time.process_time()
+        fn()
+        best = min(best, time.process_time() - t)
+    return best
+
+
+def _random_pose_seconds(codec, header, params, enc, count: int = POSES, clock=time.perf_counter) -> float:
     """Mean time to decode one pose at a random frame (its chunk alone, as a player does)."""
     parts = _parts(enc)
     starts = enc.chunk_starts()
@@ -91,14 +103,15 @@ def _random_pose_seconds(codec, header, params, enc, count: int = POSES) -> floa
     run()
     best = float("inf")
     for _ in range(3):
-        t = time.perf_counter()
+        t = clock()
         run()
-        best = min(best, time.perf_counter() - t)
+        best = min(best, clock() - t)
     return best / count
 
 
 def vbr_rows(paths):
-    """vbr's encode and decode speed (C decoder and numpy fallback) beside ACL's figures."""
+    """vbr's encode and decode speed (C decoder and numpy fallback) beside ACL's figures, in
+    CPU time."""
     codec = get_codec("vbr")
     p = codec.resolve({})
     out, raw_total, enc_total = [], 0.0, 0.0
@@ -106,13 +119,13 @@ def vbr_rows(paths):
         m = mocapterm.load(path)
         header = ClipHeader.of(m)
         raw_mb = m.n_joints * m.n_frames * 40 / 1e6
-        enc_t = best_of(lambda: codec.encode(m, p), repeat=3)
+        enc_t = cpu_best_of(lambda: codec.encode(m, p), repeat=3)
         enc = codec.encode(m, p)
         parts = _parts(enc)
         j = m.n_joints
-        c_t = best_of(lambda: vbr_decode.decode(enc.codec_data, j, parts), repeat=7)
-        np_t = best_of(lambda: vbr_decode.decode(enc.codec_data, j, parts, accelerated=False), repeat=3)
-        pose_us = _random_pose_seconds(codec, header, p, enc) * 1e6
+        c_t = cpu_best_of(lambda: [vbr_decode.decode(enc.codec_data, j, parts) for _ in range(20)], repeat=5) / 20
+        np_t = cpu_best_of(lambda: vbr_decode.decode(enc.codec_data, j, parts, accelerated=False), repeat=3)
+        pose_us = _random_pose_seconds(codec, header, p, enc, clock=time.process_time) * 1e6
         samples = j * m.n_frames
         raw_total, enc_total = raw_total + raw_mb, enc_total + enc_t
         out.append({"file": path.name, "joints x frames": f"{j} x {m.n_frames}",
@@ -124,6 +137,15 @@ def vbr_rows(paths):
                     "one pose at random (us)": f"{pose_us:.1f}", "x ACL (0.38 us)": f"{ACL_POSE_US / pose_us:.3f}",
                     "payload bytes": enc.payload_bytes})
     return out, raw_total / enc_total
+
+
+def encode_speed(paths) -> float:
+    """vbr's encode MB/s (ACL-basis raw, CPU time) over a set of clips together."""
+    codec = get_codec("vbr")
+    p = codec.resolve({})
+    motions = [mocapterm.load(path) for path in paths]
+    raw_mb = sum(m.n_joints * m.n_frames * 40 for m in motions) / 1e6
+    return raw_mb / cpu_best_of(lambda: [codec.encode(m, p) for m in motions], repeat=3)
 
 
 def main():
@@ -138,11 +160,12 @@ def main():
     _, bvh_rows = ratio_rows([CORPUS / "bvh" / n for n in BVH])
     print("## Ratios and errors, corpus BVH takes\n")
     print(table(bvh_rows, list(bvh_rows[0])))
-    print(f"\n## vbr speed beside ACL ({machine()}; C decoder built: {vbr_decode.has_accelerator()})\n")
+    print(f"\n## vbr speed beside ACL ({machine()}; C accelerator built: {vbr_decode.has_accelerator()}; "
+          "CPU time, one core)\n")
     long_clips = [CORPUS / "acl" / f"{n}.acl.sjson" for n in ("27_06", "13_07", "104_30")] + [CORPUS / "bvh" / "131_01.bvh"]
     fast, encode_all = vbr_rows(long_clips)
     print(table(fast, list(fast[0])))
-    _, encode_seven = vbr_rows(acl)
+    encode_seven = encode_speed(acl)
     print(f"\nencode over these clips: {encode_all:.2f} MB/s; over the seven clips of corpus/acl (short "
           f"ones included): {encode_seven:.2f} MB/s (ACL: {ACL_ENCODE_MBS[0]:g}-{ACL_ENCODE_MBS[1]:g} MB/s)")
     print("\n## Speed against lossless\n")

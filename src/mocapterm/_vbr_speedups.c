@@ -17,6 +17,7 @@
  * add are fused), the same libm sin, cos and sqrt.
  */
 #define PY_SSIZE_T_CLEAN
+#define _GNU_SOURCE              /* sincos */
 #include <Python.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -200,10 +201,21 @@ static int skip_rice(Reader *r, int k, Py_ssize_t n) {
 
 /* --- rotations (the arithmetic of core.quat, in its order) -------------------------------- */
 
+/* glibc's sincos gives sin's and cos's very results (the same routines), at one reduction */
+static inline void sin_cos(double a, double *s, double *c) {
+#if defined(__GLIBC__)
+    sincos(a, s, c);
+#else
+    *s = sin(a);
+    *c = cos(a);
+#endif
+}
+
 static inline void quat_exp(const double h[3], double q[4]) {
-    double a = sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
-    double sinc = a < QUAT_EPS ? 1.0 : sin(a) / a;
-    q[0] = cos(a);
+    double a = sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2]), s, c;
+    sin_cos(a, &s, &c);
+    double sinc = a < QUAT_EPS ? 1.0 : s / a;
+    q[0] = c;
     q[1] = h[0] * sinc;
     q[2] = h[1] * sinc;
     q[3] = h[2] * sinc;
