@@ -11,13 +11,16 @@ How (modules beside this one):
   ``vbr_probe``).
 - ``vbr_stream``: within each chunk of frames the grid indices are predicted (order 0, 1 or 2,
   the cheapest per track) and the residuals Rice-coded with the best parameter per
-  component: an entropy coder that packs and unpacks with numpy alone.
-Chunks (``chunk_frames``, default 64) decode on their own: one frame costs one chunk. Each
-chunk may put a track on a coarser grid than the clip's where its frames leave error to
-spare (ACL's per-segment bit rates).
+  component.
+- ``vbr_clip``: the clip data (version, flags, each track's kind, step code, constant value
+  or reference); ``vbr_decode``: the decoder (C when the accelerator is built, else numpy,
+  equal bit for bit), which bounds every chunk's declared frames before it allocates.
+Chunks (``chunk_frames``, default 64) decode on their own, and ``decode_frames`` rebuilds
+only the rows asked for (one pose reads its chunk up to its frame). Each chunk may put a
+track on a coarser grid than the clip's where its frames leave error to spare (ACL's
+per-segment bit rates).
 
-Payload (ACL's accounting: no names, no hierarchy): clip data (version, flags, each
-track's kind, step code, constant value or reference) plus the chunks.
+Payload (ACL's accounting: no names, no hierarchy): the clip data plus the chunks.
 """
 
 from __future__ import annotations
