@@ -1,5 +1,5 @@
-"""The vbr encoder's C helpers (bit counts, rotation rebuilds, the probe's rigid trials)
-make the same choices as numpy: the streams are byte for byte the same either way."""
+"""The vbr encoder's C helpers (bit counts, rotation rebuilds, the probe's rigid trials and
+refreshes) make the same choices as numpy: the streams are byte for byte the same either way."""
 
 from __future__ import annotations
 
@@ -31,7 +31,22 @@ def test_c_helpers_write_the_numpy_encoders_bytes(path, monkeypatch):
     p = codec.resolve({})
     fast = codec.encode(m, p)
     monkeypatch.setattr(vbr_probe, "_c_rigid_trial", None)
+    monkeypatch.setattr(vbr_probe, "_c_vertex_errors", None)
     monkeypatch.setattr(vbr_stream, "_c_chunk_bits", None)
     monkeypatch.setattr(vbr_tracks, "_c_rebuild_rotations", None)
     slow = codec.encode(m, p)
     assert (fast.codec_data, fast.chunks, fast.chunk_frames) == (slow.codec_data, slow.chunks, slow.chunk_frames)
+
+
+@pytest.mark.skipif(vbr_probe._c_vertex_errors is None, reason="the C accelerator is not built")
+@pytest.mark.parametrize("name", ["acl/09_02_with_scale.acl.sjson", "bvh/131_01.bvh"])
+def test_the_probes_refresh_in_c_equals_numpys(corpus, name):
+    import numpy as np
+    from mocapterm.codecs.metrics import shell_distances
+    m = mocapterm.load(corpus / name)
+    shell = shell_distances(m.skeleton, None)
+    fast = vbr_probe.Probe.of(m, shell, 0.01)
+    slow = vbr_probe.Probe(m.skeleton.parents, shell, fast.target, fast.origin,
+                           {k: None if v is None else v.copy() for k, v in fast.local.items()}, 0.01,
+                           accelerated=False)
+    assert np.array_equal(fast.verts, slow.verts) and np.array_equal(fast.errors, slow.errors)

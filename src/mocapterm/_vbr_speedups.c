@@ -816,6 +816,50 @@ out:
     return result;
 }
 
+/* vertex_errors(F, J, pos, rot, wscale|None, shell, target) -> (verts [F, J, 3, 3], errors [F, J]):
+ * vbr_probe.vertices and _joint_errors of a whole candidate (Probe.refresh). */
+static PyObject *vertex_errors(PyObject *self, PyObject *args) {
+    Py_ssize_t F, J;
+    PyObject *o[5];
+    if (!PyArg_ParseTuple(args, "nnOOOOO", &F, &J, &o[0], &o[1], &o[2], &o[3], &o[4])) return NULL;
+    Buffers B = {.n = 0};
+    PyObject *verts_b = NULL, *err_b = NULL, *result = NULL;
+    if (F < 0 || J < 0) { PyErr_SetString(PyExc_ValueError, "probe: bad sizes"); return NULL; }
+    const double *pos = buffer_of(&B, o[0], F * J * 3 * 8, 0, "pos");
+    const double *rot = pos ? buffer_of(&B, o[1], F * J * 4 * 8, 0, "rot") : NULL;
+    const double *wscale = rot && o[2] != Py_None ? buffer_of(&B, o[2], F * J * 3 * 8, 0, "wscale") : NULL;
+    if (!rot || (o[2] != Py_None && !wscale)) goto out;
+    const double *shell = buffer_of(&B, o[3], J * 8, 0, "shell");
+    const double *target = shell ? buffer_of(&B, o[4], F * J * 9 * 8, 0, "target") : NULL;
+    if (!target) goto out;
+    verts_b = PyByteArray_FromStringAndSize(NULL, F * J * 9 * 8);
+    err_b = PyByteArray_FromStringAndSize(NULL, F * J * 8);
+    if (!verts_b || !err_b) goto out;
+    double *verts = (double *)PyByteArray_AS_STRING(verts_b), *errors = (double *)PyByteArray_AS_STRING(err_b);
+    for (Py_ssize_t i = 0; i < F * J; i++) {
+        double m[3][3], worst = 0.0;
+        quat_axes(rot + 4 * i, m);
+        for (int a = 0; a < 3; a++) {
+            double e = 0.0;
+            for (int k = 0; k < 3; k++) {
+                double arm = m[a][k] * shell[i % J];
+                if (wscale) arm = arm * wscale[3 * i + a];
+                double v = pos[3 * i + k] + arm, d = v - target[9 * i + 3 * a + k];
+                verts[9 * i + 3 * a + k] = v;
+                e += d * d;
+            }
+            if (e > worst) worst = e;
+        }
+        errors[i] = sqrt(worst);
+    }
+    result = PyTuple_Pack(2, verts_b, err_b);
+out:
+    Py_XDECREF(verts_b);
+    Py_XDECREF(err_b);
+    buffers_release(&B);
+    return result;
+}
+
 /* --- the Python entry ------------------------------------------------------------------------ */
 
 static PyObject *fail(const char *message) {
@@ -938,6 +982,8 @@ static PyMethodDef methods[] = {
      "frames, limit) -> (err, d, p0, p1): vbr_probe's trial of one rigid move"},
     {"rigid_keep", rigid_keep, METH_VARARGS,
      "rigid_keep(J, verts, target, errors, pos, rot, d, p0, p1, sub, frames): a kept move, in place"},
+    {"vertex_errors", vertex_errors, METH_VARARGS,
+     "vertex_errors(F, J, pos, rot, wscale, shell, target) -> (verts, errors): vbr_probe's refresh"},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "mocapterm._vbr_speedups",

@@ -34,8 +34,9 @@ from .vbr_tracks import ROTATION, SCALE, TRANSLATION
 
 try:
     from .._vbr_speedups import rigid_keep as _c_rigid_keep, rigid_trial as _c_rigid_trial
+    from .._vbr_speedups import vertex_errors as _c_vertex_errors
 except ImportError:  # not built: the numpy path
-    _c_rigid_keep = _c_rigid_trial = None
+    _c_rigid_keep = _c_rigid_trial = _c_vertex_errors = None
 
 
 _FIRST = 8                                    # frames a trial measures before the rest
@@ -128,6 +129,7 @@ class Probe:
         self._subtree = _subtrees(self.parents)
         self._members = [np.arange(len(self.parents), dtype=np.int64)[s] for s in self._subtree]
         self._accelerated = accelerated
+        self.errors_shape = self.target.shape[:2]
         self._sub_parents: dict[int, np.ndarray] = {}
         self._reach = np.ascontiguousarray(self._reaches())
         self.refresh()
@@ -166,11 +168,18 @@ class Probe:
         l = self.local
         self.pos, self.rot, self.wscale = metrics.object_transforms(
             self.parents, l[ROTATION], l[TRANSLATION], l[SCALE])
-        self.verts = np.ascontiguousarray(vertices(self.pos, self.rot, self.wscale, self.shell))
-        self.errors = np.ascontiguousarray(_joint_errors(self.verts, self.target))          # [F, J]
         # contiguous: the C trial reads and writes them in place
         self.pos, self.rot = np.ascontiguousarray(self.pos), np.ascontiguousarray(self.rot)
         self.wscale = None if self.wscale is None else np.ascontiguousarray(self.wscale)
+        if self._accelerated and _c_vertex_errors is not None:
+            f, j = self.errors_shape
+            verts, errors = _c_vertex_errors(f, j, self.pos, self.rot, self.wscale,
+                                             np.ascontiguousarray(self.shell, np.float64), self.target)
+            self.verts = np.frombuffer(verts, np.float64).reshape(f, j, 3, 3)
+            self.errors = np.frombuffer(errors, np.float64).reshape(f, j)
+            return
+        self.verts = np.ascontiguousarray(vertices(self.pos, self.rot, self.wscale, self.shell))
+        self.errors = np.ascontiguousarray(_joint_errors(self.verts, self.target))          # [F, J]
 
     def feasible(self) -> bool:
         return self.errors.max(initial=0.0) <= self._limit
