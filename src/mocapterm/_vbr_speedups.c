@@ -637,16 +637,19 @@ static inline double moved_error2(const double *verts, const double *target, con
 }
 
 /* rigid_trial(J, pos, rot, wscale|None, errors, reach, origin, verts, target, r, t, joint,
- *             parent, sub, frames|None, limit) -> (err [F], d [F, 4], p0 [F, 3], p1 [F, 3])
+ *             parent, sub, frames|None, limit, starts|None) -> (err [F], d [F, 4], p0 [F, 3], p1 [F, 3])
  * The errors of joint's subtree `sub` (int64 joints) with its local rotation r [F, 4] and
- * translation t [F, 3]: vbr_probe.Probe._rigid_trial (frames None: every frame, one verdict,
- * measuring the riskiest frames first). */
+ * translation t [F, 3]: vbr_probe.Probe._rigid_trial. Only verdicts are wanted, so a
+ * measurement stops where one is known: frames None gives one verdict for every frame (the
+ * riskiest frames measured first, the rest until one frame is over the limit); with frames
+ * (sorted) and the chunks' first frames `starts`, one verdict a chunk (a chunk's frames
+ * until one is over). A frame over the limit gets an error over the limit, not its own. */
 static PyObject *rigid_trial(PyObject *self, PyObject *args) {
     Py_ssize_t J, joint, parent;
     PyObject *o[13];
     double limit;
-    if (!PyArg_ParseTuple(args, "nOOOOOOOOOOnnOOd", &J, &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6],
-                          &o[7], &o[8], &o[9], &joint, &parent, &o[10], &o[11], &limit))
+    if (!PyArg_ParseTuple(args, "nOOOOOOOOOOnnOOdO", &J, &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6],
+                          &o[7], &o[8], &o[9], &joint, &parent, &o[10], &o[11], &limit, &o[12]))
         return NULL;
     Buffers B = {.n = 0};
     PyObject *err_b = NULL, *d_b = NULL, *p0_b = NULL, *p1_b = NULL, *result = NULL;
@@ -672,6 +675,12 @@ static PyObject *rigid_trial(PyObject *self, PyObject *args) {
     if (o[11] != Py_None) {
         if (!(frames = buffer_of(&B, o[11], 0, 0, "frames"))) goto out;
         n_frames = B.b[B.n - 1].len / 8;
+    }
+    const int64_t *starts = NULL;
+    Py_ssize_t n_starts = 0;
+    if (o[12] != Py_None) {
+        if (!(starts = buffer_of(&B, o[12], 0, 0, "starts"))) goto out;
+        n_starts = B.b[B.n - 1].len / 8;
     }
     if (joint < 0 || joint >= J || parent >= joint || S < 1) {
         PyErr_SetString(PyExc_ValueError, "probe: bad joint");
@@ -734,15 +743,25 @@ static PyObject *rigid_trial(PyObject *self, PyObject *args) {
             Py_ssize_t tmp = check[first]; check[first] = check[top]; check[top] = tmp;
         }
     }
+    const double limit2 = limit * limit;
+    Py_ssize_t chunk = 0, over_chunk = -1;
     for (Py_ssize_t i = 0; i < n_check; i++) {
         Py_ssize_t f = check[i];
+        if (starts) {                                   /* one verdict a chunk */
+            while (chunk + 1 < n_starts && starts[chunk + 1] <= f) chunk++;
+            if (chunk == over_chunk) continue;
+        }
         double m[3][3], worst = 0.0;
         quat_axes(d + 4 * f, m);
-        for (Py_ssize_t s = 0; s < S; s++) {
+        for (Py_ssize_t s = 0; s < S && worst <= limit2; s++) {
             double e = moved_error2(verts, target, p0 + 3 * f, p1 + 3 * f, m, (f * J + sub[s]) * 9, NULL);
             if (e > worst) worst = e;
         }
         err[f] = sqrt(worst);
+        if (worst > limit2) {
+            if (starts) over_chunk = chunk;
+            else if (!frames && i >= first) break;      /* the verdict: refused */
+        }
         if (first && i == first - 1) {
             int over = 0;
             for (Py_ssize_t k = 0; k < first; k++) over |= err[check[k]] > limit;

@@ -199,25 +199,26 @@ class Probe:
         """The same test chunk by chunk (frames [starts[c], starts[c + 1])): the change is
         kept in the wanted chunks whose frames stay within the bound; returns those [C]."""
         lengths = np.diff(np.append(starts, len(values)))
-        err, keep = self._trial(kind, joint, values, np.flatnonzero(np.repeat(wanted, lengths)))
+        err, keep = self._trial(kind, joint, values, np.flatnonzero(np.repeat(wanted, lengths)), starts)
         kept = wanted & (np.maximum.reduceat(err, starts) <= self._limit)
         frames = np.flatnonzero(np.repeat(kept, lengths))
         if frames.size:
             keep(frames)
         return kept
 
-    def _trial(self, kind: int, joint: int, values: np.ndarray, frames):
+    def _trial(self, kind: int, joint: int, values: np.ndarray, frames, starts=None):
         """Error [F] of the subtree with the track changed on ``frames`` (0 elsewhere, where
         it is proven within the bound, and, for all frames at once, past a first frame
         over the bound), and a function that keeps the change on some frames."""
         if kind == SCALE:
             return self._fk_trial(kind, joint, values)
         if self._accelerated and _c_rigid_trial is not None:
-            return self._rigid_trial_c(kind, joint, values, frames)
+            return self._rigid_trial_c(kind, joint, values, frames, starts)
         return self._rigid_trial(kind, joint, values, frames)
 
-    def _rigid_trial_c(self, kind: int, joint: int, values: np.ndarray, frames):
-        """``_rigid_trial`` in C: the same move, bound and measurement."""
+    def _rigid_trial_c(self, kind: int, joint: int, values: np.ndarray, frames, starts):
+        """``_rigid_trial`` in C: the same move, bound and measurement, which stops where the
+        verdict is known (for every frame, or chunk by chunk from ``starts``)."""
         r = values if kind == ROTATION else self.local[ROTATION][:, joint]
         t = values if kind == TRANSLATION else self.local[TRANSLATION][:, joint]
         sub = self._members[joint]
@@ -225,7 +226,7 @@ class Probe:
             len(self.parents), self.pos, self.rot, self.wscale, self.errors, self._reach, self.origin,
             self.verts, self.target, np.ascontiguousarray(r, np.float64), np.ascontiguousarray(t, np.float64),
             joint, int(self.parents[joint]), sub, None if isinstance(frames, slice) else frames.astype(np.int64),
-            self._limit)
+            self._limit, None if starts is None else np.asarray(starts, np.int64))
 
         def keep(frames):
             self.local[kind][frames, joint] = values[frames]
