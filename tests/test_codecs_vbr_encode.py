@@ -17,7 +17,7 @@ CLIPS += corpus_files("bvh", "131_01.bvh", "Brekel_03_11_2016_15_47_42_body1.bvh
 BVH_FRAMES = 200
 
 built = vbr_probe._c_rigid_trial is not None and vbr_stream._c_chunk_bits is not None \
-    and vbr_tracks._c_rebuild_rotations is not None
+    and vbr_tracks._c_rebuild_rotations is not None and vbr_stream._c_write_chunks is not None
 
 
 @pytest.mark.skipif(not built, reason="the C accelerator is not built")
@@ -33,6 +33,7 @@ def test_c_helpers_write_the_numpy_encoders_bytes(path, monkeypatch):
     monkeypatch.setattr(vbr_probe, "_c_rigid_trial", None)
     monkeypatch.setattr(vbr_probe, "_c_vertex_errors", None)
     monkeypatch.setattr(vbr_stream, "_c_chunk_bits", None)
+    monkeypatch.setattr(vbr_stream, "_c_write_chunks", None)
     monkeypatch.setattr(vbr_tracks, "_c_rebuild_rotations", None)
     slow = codec.encode(m, p)
     assert (fast.codec_data, fast.chunks, fast.chunk_frames) == (slow.codec_data, slow.chunks, slow.chunk_frames)

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from mocapterm.codecs.base import split_frames
-from mocapterm.codecs.vbr_stream import chunk_bits, chunk_plans, plan
+from mocapterm.codecs import vbr_stream
+from mocapterm.codecs.vbr_stream import chunk_bits, chunk_plans, plan, write_chunks
 
 
 @pytest.mark.parametrize("frames,chunk", [(574, 64), (10, 64), (1, 64), (2, 64), (130, 4), (300, 7)])
@@ -23,6 +24,24 @@ def test_chunk_bits_equal_the_plans_bits(frames, chunk):
                 assert (got.order, got.bits) == (want.order, want.bits)
                 for field in ("ks", "widths", "heads", "rest"):
                     assert np.array_equal(getattr(got, field), getattr(want, field)), field
+
+
+@pytest.mark.skipif(vbr_stream._c_write_chunks is None, reason="the C accelerator is not built")
+@pytest.mark.parametrize("frames,chunk", [(574, 64), (10, 64), (1, 64), (2, 64), (130, 4), (300, 7)])
+def test_the_c_bit_counts_and_chunk_writer_equal_numpys(frames, chunk):
+    rng = np.random.default_rng(frames + chunk)
+    chunks = split_frames(frames, chunk)
+    for scale in (0.01, 0.3, 10.0, 1e4, 1e9):
+        tracks = [(rng.normal(0, 1, (frames, 3)).cumsum(0) * scale).astype(np.int64),
+                  rng.laplace(0, scale, (frames, 3)).astype(np.int64)]
+        offsets = rng.integers(0, 16, (len(chunks), len(tracks)))
+        for n in tracks:
+            assert np.array_equal(chunk_bits(n, chunks), chunk_bits(n, chunks, accelerated=False))
+        for version in (1, 2):
+            assert write_chunks(tracks, offsets, chunks, version) == \
+                write_chunks(tracks, offsets, chunks, version, accelerated=False)
+    none = np.zeros((len(chunks), 0), np.int64)
+    assert write_chunks([], none, chunks) == write_chunks([], none, chunks, accelerated=False)
 
 
 def test_version_1_streams_still_decode_and_unknown_versions_are_named(corpus):

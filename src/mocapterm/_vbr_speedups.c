@@ -493,14 +493,19 @@ static int64_t rice_best(const uint64_t *z, Py_ssize_t n, int *k_out) {
     return best;
 }
 
-/* The bits of one chunk's indices n[0..L) x 3 (rows of three) under the cheapest order, as
- * vbr_stream.plan counts them. */
-static int64_t chunk_cost(const int64_t *n, Py_ssize_t L, uint64_t *z) {
+typedef struct {
+    int order, ks[3], widths[3];
+} Plan;
+
+/* The bits of one chunk's indices n[0..L) x 3 (rows of three) under the cheapest order (the
+ * first such), as vbr_stream.plan counts them; its order, Rice parameters and head widths
+ * in *plan when asked. */
+static int64_t chunk_cost(const int64_t *n, Py_ssize_t L, uint64_t *z, Plan *plan) {
     int64_t best = INT64_MAX;
     for (int o = 0; o <= 2; o++) {
         if (o && o >= L) break;
         int64_t bits = 2 + 5 + 3 * 6;
-        int ks[3];
+        int ks[3], widths[3];
         for (int c = 0; c < 3; c++) {
             /* the o-th differences; the first o are heads (their width), the rest Rice-coded */
             uint64_t head_max = 0;
@@ -513,10 +518,18 @@ static int64_t chunk_cost(const int64_t *n, Py_ssize_t L, uint64_t *z) {
                 if (i < o) { if (zz > head_max) head_max = zz; }
                 else z[i - o] = zz;
             }
-            bits += (int64_t)o * bit_length(head_max) + rice_best(z, L - o, &ks[c]);
+            widths[c] = bit_length(head_max);
+            bits += (int64_t)o * widths[c] + rice_best(z, L - o, &ks[c]);
         }
         bits += (int64_t)zigzag(ks[1] - ks[0]) + 1 + (int64_t)zigzag(ks[2] - ks[1]) + 1;
-        if (bits < best) best = bits;
+        if (bits < best) {
+            best = bits;
+            if (plan) {
+                plan->order = o;
+                memcpy(plan->ks, ks, sizeof ks);
+                memcpy(plan->widths, widths, sizeof widths);
+            }
+        }
     }
     return best;
 }
@@ -541,7 +554,7 @@ static PyObject *chunk_bits(PyObject *self, PyObject *args) {
     out = PyByteArray_FromStringAndSize(NULL, C * (Py_ssize_t)sizeof(int64_t));
     if (!z || !out) { Py_CLEAR(out); if (!PyErr_Occurred()) PyErr_NoMemory(); goto done; }
     int64_t *bits = (int64_t *)PyByteArray_AS_STRING(out);
-    for (Py_ssize_t c = 0; c < C; c++) bits[c] = chunk_cost(n + 3 * starts[c], lengths[c], z);
+    for (Py_ssize_t c = 0; c < C; c++) bits[c] = chunk_cost(n + 3 * starts[c], lengths[c], z, NULL);
 done:
     free(z);
     PyBuffer_Release(&nb);
@@ -879,6 +892,166 @@ out:
     return result;
 }
 
+/* --- the chunk writer ------------------------------------------------------------------------ */
+
+typedef struct {
+    uint8_t *bytes;
+    Py_ssize_t bits, cap;        /* bits written, bytes allocated */
+} BitBuf;
+
+static int bitbuf_put(BitBuf *b, uint64_t v, int w) {
+    if (w == 0) return 0;
+    Py_ssize_t need = (b->bits + w + 7) / 8 + 8;
+    if (need > b->cap) {
+        Py_ssize_t cap = b->cap ? 2 * b->cap : 256;
+        while (cap < need) cap *= 2;
+        uint8_t *p = realloc(b->bytes, cap);
+        if (!p) return -1;
+        memset(p + b->cap, 0, cap - b->cap);
+        b->bytes = p;
+        b->cap = cap;
+    }
+    for (int i = w - 1; i >= 0; i--, b->bits++)
+        if ((v >> i) & 1) b->bytes[b->bits >> 3] |= (uint8_t)(0x80 >> (b->bits & 7));
+    return 0;
+}
+
+static int bitbuf_unary(BitBuf *b, uint64_t q) {
+    for (; q >= 32; q -= 32)
+        if (bitbuf_put(b, 0, 32)) return -1;
+    return bitbuf_put(b, 1, (int)q + 1);
+}
+
+/* One chunk's bytes: the layout of vbr_stream.write_chunk (BitWriter: a varint of the unary
+ * part's bits, the unary bits, then the fixed bits). */
+static PyObject *chunk_bytes(const int64_t *const *tracks, int A, Py_ssize_t a, Py_ssize_t L,
+                             const int64_t *offsets, int version, uint64_t *z) {
+    BitBuf u = {0}, f = {0};
+    PyObject *out = NULL;
+    Plan *plans = calloc(A ? A : 1, sizeof *plans);
+    int bad = !plans;
+    for (int t = 0; t < A && !bad; t++) chunk_cost(tracks[t] + 3 * a, L, z, &plans[t]);
+    for (int t = 0; t < A && !bad; t++) bad |= bitbuf_put(&f, (uint64_t)offsets[t], 4);
+    for (int t = 0; t < A && !bad; t++) bad |= bitbuf_put(&f, (uint64_t)plans[t].order, 2);
+    for (int t = 0; t < A && !bad; t++) {
+        if (version == 1) {
+            for (int c = 0; c < 3; c++) bad |= bitbuf_put(&f, (uint64_t)plans[t].ks[c], 5);
+        } else {
+            bad |= bitbuf_put(&f, (uint64_t)plans[t].ks[0], 5);
+        }
+    }
+    for (int t = 0; t < A && !bad && version != 1; t++)
+        for (int c = 1; c < 3; c++) bad |= bitbuf_unary(&u, zigzag(plans[t].ks[c] - plans[t].ks[c - 1]));
+    for (int t = 0; t < A && !bad; t++)
+        for (int c = 0; c < 3; c++) bad |= bitbuf_put(&f, (uint64_t)plans[t].widths[c], 6);
+    /* heads, then the Rice codes: track by track, component by component */
+    for (int pass = 0; pass < 2 && !bad; pass++)
+        for (int t = 0; t < A && !bad; t++) {
+            const int64_t *n = tracks[t] + 3 * a;
+            int o = plans[t].order;
+            for (int c = 0; c < 3 && !bad; c++)
+                for (Py_ssize_t i = pass ? o : 0; i < (pass ? L : o) && !bad; i++) {
+                    int64_t e = n[3 * i + c];
+                    if (o >= 1 && i >= 1) e -= n[3 * (i - 1) + c];
+                    if (o >= 2 && i >= 2) e -= n[3 * (i - 1) + c] - n[3 * (i - 2) + c];
+                    else if (o >= 2 && i == 1) e -= n[c];
+                    uint64_t zz = zigzag(e);
+                    if (!pass) {
+                        bad |= bitbuf_put(&f, zz, plans[t].widths[c]);
+                    } else {
+                        int k = plans[t].ks[c];
+                        bad |= bitbuf_unary(&u, zz >> k) || bitbuf_put(&f, k ? zz & ((1ULL << k) - 1) : 0, k);
+                    }
+                }
+        }
+    if (bad) { PyErr_NoMemory(); goto done; }
+    /* varint of the unary bits, then both parts packed together */
+    uint8_t head[10];
+    int nh = 0;
+    uint64_t nu = (uint64_t)u.bits;
+    do {
+        uint8_t b = nu & 0x7F;
+        nu >>= 7;
+        head[nh++] = nu ? (b | 0x80) : b;
+    } while (nu);
+    Py_ssize_t total = u.bits + f.bits;
+    out = PyBytes_FromStringAndSize(NULL, nh + (total + 7) / 8);
+    if (!out) goto done;
+    uint8_t *p = (uint8_t *)PyBytes_AS_STRING(out);
+    memcpy(p, head, nh);
+    p += nh;
+    memset(p, 0, (total + 7) / 8);
+    if (u.bits) memcpy(p, u.bytes, (u.bits + 7) / 8);
+    for (Py_ssize_t i = 0; i < f.bits; i++) {          /* the fixed part after the unary bits */
+        if (f.bytes[i >> 3] & (0x80 >> (i & 7))) {
+            Py_ssize_t at = u.bits + i;
+            p[at >> 3] |= (uint8_t)(0x80 >> (at & 7));
+        }
+    }
+done:
+    free(plans);
+    free(u.bytes);
+    free(f.bytes);
+    return out;
+}
+
+/* write_chunks(indices, starts, lengths, offsets, version) -> [bytes]: every chunk of the
+ * animated tracks' grid indices (a sequence of int64 [F, 3] buffers) with the chunks' grid
+ * offsets (int64 [C, A]): vbr_stream.write_chunk of chunk_plans. */
+static PyObject *write_chunks(PyObject *self, PyObject *args) {
+    PyObject *seq_o, *o[3];
+    int version;
+    if (!PyArg_ParseTuple(args, "OOOOi", &seq_o, &o[0], &o[1], &o[2], &version)) return NULL;
+    PyObject *seq = PySequence_Fast(seq_o, "indices must be a sequence"), *result = NULL;
+    if (!seq) return NULL;
+    Buffers B = {.n = 0};
+    Py_ssize_t A = PySequence_Fast_GET_SIZE(seq);
+    const int64_t **tracks = calloc(A ? A : 1, sizeof *tracks);
+    Py_buffer *tb = calloc(A ? A : 1, sizeof *tb);
+    uint64_t *z = NULL;
+    Py_ssize_t got = 0, F = -1;
+    if (!tracks || !tb) { PyErr_NoMemory(); goto out; }
+    for (; got < A; got++) {
+        if (PyObject_GetBuffer(PySequence_Fast_GET_ITEM(seq, got), &tb[got], PyBUF_C_CONTIGUOUS)) goto out;
+        if (F >= 0 && tb[got].len != F * 24) { got++; PyErr_SetString(PyExc_ValueError, "write_chunks: tracks of unequal lengths"); goto out; }
+        F = tb[got].len / 24;
+        tracks[got] = tb[got].buf;
+    }
+    const int64_t *starts = buffer_of(&B, o[0], 0, 0, "starts");
+    const int64_t *lengths = starts ? buffer_of(&B, o[1], 0, 0, "lengths") : NULL;
+    const int64_t *offsets = lengths ? buffer_of(&B, o[2], 0, 0, "offsets") : NULL;
+    if (!offsets) goto out;
+    Py_ssize_t C = B.b[0].len / 8, longest = 1;
+    if (B.b[1].len != B.b[0].len || B.b[2].len != C * A * 8) {
+        PyErr_SetString(PyExc_ValueError, "write_chunks: one start, length and row of offsets a chunk");
+        goto out;
+    }
+    for (Py_ssize_t c = 0; c < C; c++) {
+        if (starts[c] < 0 || lengths[c] < 1 || (A && starts[c] + lengths[c] > F)) {
+            PyErr_SetString(PyExc_ValueError, "write_chunks: a chunk outside the samples");
+            goto out;
+        }
+        if (lengths[c] > longest) longest = lengths[c];
+    }
+    if (!(z = malloc(longest * sizeof *z))) { PyErr_NoMemory(); goto out; }
+    PyObject *list = PyList_New(C);
+    if (!list) goto out;
+    for (Py_ssize_t c = 0; c < C; c++) {
+        PyObject *b = chunk_bytes(tracks, (int)A, starts[c], lengths[c], offsets + c * A, version, z);
+        if (!b) { Py_DECREF(list); goto out; }
+        PyList_SET_ITEM(list, c, b);
+    }
+    result = list;
+out:
+    for (Py_ssize_t i = 0; i < got; i++) PyBuffer_Release(&tb[i]);
+    free(tb);
+    free(tracks);
+    free(z);
+    buffers_release(&B);
+    Py_DECREF(seq);
+    return result;
+}
+
 /* --- the Python entry ------------------------------------------------------------------------ */
 
 static PyObject *fail(const char *message) {
@@ -1003,6 +1176,8 @@ static PyMethodDef methods[] = {
      "rigid_keep(J, verts, target, errors, pos, rot, d, p0, p1, sub, frames): a kept move, in place"},
     {"vertex_errors", vertex_errors, METH_VARARGS,
      "vertex_errors(F, J, pos, rot, wscale, shell, target) -> (verts, errors): vbr_probe's refresh"},
+    {"write_chunks", write_chunks, METH_VARARGS,
+     "write_chunks(indices, starts, lengths, offsets, version) -> [bytes]: vbr_stream.write_chunks"},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "mocapterm._vbr_speedups",

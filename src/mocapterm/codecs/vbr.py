@@ -32,7 +32,7 @@ from .metrics import shell_distances
 from .vbr_clip import FORMAT_VERSION, write_clip
 from .vbr_decode import check_chunks, decode
 from .vbr_search import ChunkRefiner, Search, leverage
-from .vbr_stream import chunk_plans, write_chunk
+from .vbr_stream import write_chunks
 from .vbr_tracks import tracks_of
 
 
@@ -63,9 +63,7 @@ class VBRCodec(Codec):
             search = Search(motion, tracks, params["max_error"], shell, chunks)
             chosen = search.run(leverage(motion, shell))
             indices, offsets = ChunkRefiner(search, chosen).run()
-            plans = [chunk_plans(n, chunks) for n in indices]            # [track][chunk]
-            for c in range(len(chunks)):
-                out.append(write_chunk([p[c] for p in plans], offsets[c], version))
+            out = write_chunks(indices, offsets, chunks, version)
         codec_data = write_clip(tracks, chosen, motion.scales is not None, version)
         return Encoded(codec_data, out, [b - a for a, b in chunks])
 

@@ -22,9 +22,9 @@ from ..errors import CodecError
 from .bitstream import BitReader, BitWriter, bit_width, rice_cost, unzigzag, zigzag
 
 try:
-    from .._vbr_speedups import chunk_bits as _c_chunk_bits
+    from .._vbr_speedups import chunk_bits as _c_chunk_bits, write_chunks as _c_write_chunks
 except ImportError:  # not built: the numpy path
-    _c_chunk_bits = None
+    _c_chunk_bits = _c_write_chunks = None
 
 ORDERS = (0, 1, 2)
 _ORDER_BITS, _K_BITS, _WIDTH_BITS, OFFSET_BITS = 2, 5, 6, 4
@@ -162,6 +162,20 @@ def _rice_costs(z: np.ndarray, ks: np.ndarray, counts: np.ndarray) -> np.ndarray
     """Rice bits of z [..., L] for parameters ks [K, ...] -> [K, ...]."""
     shifted = (z[None] >> ks[..., None].astype(np.uint64)).sum(axis=-1).astype(np.int64)
     return counts * (ks + 1) + shifted
+
+
+def write_chunks(indices: list[np.ndarray], offsets: np.ndarray, chunks: list[tuple[int, int]],
+                 version: int = 2, accelerated: bool = True) -> list[bytes]:
+    """Every chunk's bytes from the animated tracks' grid indices ([F, 3] each) and the
+    chunks' grid offsets [C, tracks]: each track coded by its cheapest plan. In C when the
+    accelerator is built (the same bytes)."""
+    if accelerated and _c_write_chunks is not None and chunks:
+        bounds = np.array(chunks, np.int64)
+        return _c_write_chunks([np.ascontiguousarray(n, np.int64) for n in indices], bounds[:, 0].copy(),
+                               (bounds[:, 1] - bounds[:, 0]).copy(),
+                               np.ascontiguousarray(offsets, np.int64).reshape(len(chunks), len(indices)), version)
+    plans = [chunk_plans(n, chunks) for n in indices]            # [track][chunk]
+    return [write_chunk([p[c] for p in plans], offsets[c], version) for c in range(len(chunks))]
 
 
 def write_chunk(plans: list[Plan], offsets, version: int = 2) -> bytes:
