@@ -1,20 +1,27 @@
-/* Optional accelerator of the vbr codec's decoder: clip data and chunks to rotations,
- * translations and scales, in one call (mocapterm.codecs.vbr_decode falls back to numpy
- * when this module is not built).
+/* Optional accelerator of the vbr codec: its decoder and the encoder's inner loops, in C.
+ * mocapterm.codecs falls back to numpy for each when this module is not built, and the
+ * tests check that both give the same results (decodes bit for bit, encoded bytes).
  *
+ * Decoding:
  * decode(codec_data, n_joints, chunks, counts, steps, start, stop)
  *     -> (rotations, translations, scales or None) as bytearrays of float64,
  *        [stop - start, n_joints, 4 | 3 | 3]
  *   chunks: the bytes of consecutive chunks, counts: their frames; rows [start, stop) of
  *   their concatenation are returned. steps: float64 grid steps by code (the table of
- *   vbr_tracks.step_of, so both decoders use the very same numbers).
- *   Raises ValueError with the numpy decoder's message when the data are not valid.
+ *   vbr_tracks.step_of, so both decoders use the very same numbers). Raises ValueError with
+ *   the numpy decoder's message when the data are not valid.
  *
- * Layouts (docs/compression.md; vbr.py, vbr_clip.py and vbr_stream.py write them): a bit
- * stream is a varint (the length of its unary part in bits), the unary bits, then the
- * fixed-width bits, all MSB first. The results equal the numpy decoder's bit for bit: the
- * same operations in the same order (built with -ffp-contract=off so that no multiply and
- * add are fused), the same libm sin, cos and sqrt.
+ * Encoding (vbr_stream, vbr_tracks, vbr_probe):
+ *   chunk_bits, write_chunks: the bits and the bytes of the chunks of a track on a grid;
+ *   rebuild_rotations: the decoder's rotations of a track on a grid;
+ *   rigid_trial, rigid_keep, vertex_errors: the error probe's trial of one track, the
+ *   keeping of a kept one, and the vertices and errors of a whole candidate.
+ *
+ * Layouts (docs/compression.md; vbr_clip.py and vbr_stream.py write them with numpy too): a
+ * bit stream is a varint (the length of its unary part in bits), the unary bits, then the
+ * fixed-width bits, all MSB first. Decoded numbers equal the numpy decoder's bit for bit:
+ * the same operations in the same order (built with -ffp-contract=off so that no multiply
+ * and add are fused), the same libm sin, cos and sqrt.
  */
 #define PY_SSIZE_T_CLEAN
 #define _GNU_SOURCE              /* sincos */
@@ -1095,6 +1102,26 @@ static PyObject *decode(PyObject *self, PyObject *args) {
         PyErr_SetString(PyExc_ValueError, "vbr decode: one frame count a chunk");
         goto out;
     }
+    /* before anything is allocated: every Rice code past a track's (at most two) heads holds
+     * a 1 bit, so a chunk of L frames holds at least 3 (L - 2) bits a track */
+    for (Py_ssize_t i = 0, at = 0; i < n_chunks && at < stop && clip.n_animated; i++) {
+        Py_ssize_t L = PyLong_AsSsize_t(PySequence_Fast_GET_ITEM(count_seq, i)), A = clip.n_animated;
+        if (L < 0) {
+            if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "vbr decode: a negative frame count");
+            goto out;
+        }
+        if (at + L > start) {
+            PyObject *item = PySequence_Fast_GET_ITEM(chunk_seq, i);
+            Py_ssize_t len = PyObject_Length(item);
+            if (len < 0) goto out;
+            if (L > 2 && 3 * A * (L - 2) > 8 * len) {
+                PyErr_Format(PyExc_ValueError, "a chunk of %zd bytes cannot hold %zd frames of %zd "
+                             "animated tracks", len, L, A);
+                goto out;
+            }
+        }
+        at += L;
+    }
     Py_ssize_t rows = stop - start, J = n_joints;
     rot_b = PyByteArray_FromStringAndSize(NULL, rows * J * 4 * (Py_ssize_t)sizeof(double));
     trans_b = PyByteArray_FromStringAndSize(NULL, rows * J * 3 * (Py_ssize_t)sizeof(double));
@@ -1119,12 +1146,7 @@ static PyObject *decode(PyObject *self, PyObject *args) {
             int bad = 0;
             int64_t *grown;
             if (A) {
-                /* every Rice code past a track's (at most two) heads holds a 1 bit */
-                if (L > 2 && 3 * A * (L - 2) > 8 * b.len) {
-                    PyErr_Format(PyExc_ValueError, "a chunk of %zd bytes cannot hold %zd frames of %zd "
-                                 "animated tracks", b.len, L, A);
-                    bad = 1;
-                } else if (!(grown = realloc(idx, A * 3 * L * sizeof *idx))) {
+                if (!(grown = realloc(idx, A * 3 * L * sizeof *idx))) {
                     PyErr_NoMemory();
                     bad = 1;
                 } else if ((idx = grown), 0) {

@@ -70,6 +70,9 @@ def _decode_c(codec_data, n_joints, chunks, counts, start, stop):
 
 def _decode_numpy(codec_data, n_joints, chunks):
     clip = read_clip(codec_data, n_joints)
+    anim = clip["animated"]
+    for first, count, data in chunks:                # before anything is allocated
+        _check_bits(first, count, data, len(anim))
     n = sum(c[1] for c in chunks)
     rot = np.zeros((n, n_joints, 4))
     rot[..., 0] = 1.0
@@ -78,10 +81,8 @@ def _decode_numpy(codec_data, n_joints, chunks):
     arrays = {ROTATION: rot, TRANSLATION: trans, SCALE: scales}
     for kind, joint, code, value in clip["constants"]:
         arrays[kind][:, joint] = rebuild_constant(kind, value, float(step_of(code)))
-    anim = clip["animated"]
     at = 0
     for first, count, data in chunks:
-        _check_bits(first, count, data, len(anim))
         offsets, idx = read_chunk(data, len(anim), count, clip["version"])
         _fill_animated(arrays, anim, offsets, idx, slice(at, at + count))
         at += count
