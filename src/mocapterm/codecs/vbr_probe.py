@@ -160,7 +160,8 @@ class Probe:
 
     # --- the whole candidate ----------------------------------------------------------------
     def set(self, kind: int, joint: int, values: np.ndarray) -> None:
-        """Change a track without measuring (call ``refresh`` before the next trial)."""
+        """Change a track without measuring (call ``refresh`` before the next trial); values
+        [F, C], or one value [C] for every frame."""
         self.local[kind][:, joint] = values
 
     def refresh(self) -> None:
@@ -209,7 +210,10 @@ class Probe:
     def _trial(self, kind: int, joint: int, values: np.ndarray, frames, starts=None):
         """Error [F] of the subtree with the track changed on ``frames`` (0 elsewhere, where
         it is proven within the bound, and, for all frames at once, past a first frame
-        over the bound), and a function that keeps the change on some frames."""
+        over the bound), and a function that keeps the change on some frames. ``values``: the
+        track's samples [F, C], or one value [C] for every frame (a constant)."""
+        if values.ndim == 1:
+            values = np.broadcast_to(values, (len(self.target), len(values)))
         if kind == SCALE:
             return self._fk_trial(kind, joint, values)
         if self._accelerated and _c_rigid_trial is not None:

@@ -73,7 +73,7 @@ class Search:
         if q.kind == DEFAULT:
             return 2
         if q.kind != ANIMATED:
-            w = int(np.abs(q.constant).max()).bit_length() + 1
+            w = max(abs(int(v)) for v in q.constant).bit_length() + 1
             return 2 + 8 + 6 + 3 * w
         bits = 2 + 8 + (30 if q.ref is not None else 0)
         return bits + int(chunk_bits(q.indices, self.chunks).sum())

@@ -65,7 +65,7 @@ class Quantized:
     constant: np.ndarray | None = None     # [3] grid indices
     ref: np.ndarray | None = None          # [3] coarse codes (animated rotations)
     indices: np.ndarray | None = None      # [F, 3] grid indices (animated)
-    decoded: np.ndarray | None = None      # [F, 4] quaternions or [F, 3] vectors
+    decoded: np.ndarray | None = None      # [F, 4] quaternions or [F, 3] vectors ([4] or [3]: constant)
 
 
 class Track:
@@ -95,7 +95,7 @@ class Track:
         if self._cell <= step:                                # one grid cell: constant
             c = np.round(self._mid / step).astype(np.int64)
             kind = DEFAULT if not c.any() else CONSTANT
-            return Quantized(kind, code, constant=c, decoded=self._rebuild_constant(c, step, len(self.vectors)))
+            return Quantized(kind, code, constant=c, decoded=rebuild_constant(self.kind, c, step))
         n, decoded = self._on_grid(step)
         return Quantized(ANIMATED, code, ref=self.ref if self.kind == ROTATION else None, indices=n,
                          decoded=decoded)
@@ -113,9 +113,6 @@ class Track:
         if self.kind == ROTATION:
             return n, rebuild_rotations(n, step, self._ref_q)
         return n, n * step + (1.0 if self.kind == SCALE else 0.0)
-
-    def _rebuild_constant(self, c: np.ndarray, step: float, n_frames: int) -> np.ndarray:
-        return np.broadcast_to(rebuild_constant(self.kind, c, step), (n_frames, 4 if self.kind == ROTATION else 3))
 
 
 def rebuild_constant(kind: int, c: np.ndarray, step: float) -> np.ndarray:
