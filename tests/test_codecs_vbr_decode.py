@@ -79,23 +79,25 @@ def test_one_pose_equals_its_row_of_the_chunk_through_the_codec(corpus):
 
 
 @needs_c
-def test_damaged_chunks_are_refused_by_both_decoders(corpus):
-    m, enc, parts = _encoded(corpus / "acl" / "13_07.acl.sjson", 130)
+def test_damaged_chunks_and_clip_data_are_refused_by_both_decoders(corpus):
+    m, enc, parts = _encoded(corpus / "acl" / "09_02_with_scale.acl.sjson")
     rng = np.random.default_rng(7)
     refused = 0
-    for trial in range(300):
+    for trial in range(400):
         i = int(rng.integers(len(parts)))
-        data = bytearray(parts[i][2])
+        clip = trial % 4 == 3                                          # the clip data, else a chunk
+        data = bytearray(enc.codec_data if clip else parts[i][2])
         if trial % 3 == 0:
             data = data[:int(rng.integers(len(data)))]                  # truncated
         else:
             for at in rng.integers(0, len(data), 1 + trial % 4):      # bytes changed
                 data[at] = int(rng.integers(256))
-        bad = parts[:i] + [(parts[i][0], parts[i][1], bytes(data))] + parts[i + 1:]
+        bad = parts if clip else parts[:i] + [(parts[i][0], parts[i][1], bytes(data))] + parts[i + 1:]
+        codec_data = bytes(data) if clip else enc.codec_data
         outcomes = []
         for accelerated in (False, True):
             try:
-                outcomes.append(vbr_decode.decode(enc.codec_data, m.n_joints, bad, accelerated=accelerated))
+                outcomes.append(vbr_decode.decode(codec_data, m.n_joints, bad, accelerated=accelerated))
             except CodecError:
                 outcomes.append(None)
         if outcomes[0] is None:
