@@ -79,8 +79,9 @@ def test_one_pose_equals_its_row_of_the_chunk_through_the_codec(corpus):
 
 
 @needs_c
-def test_damaged_chunks_and_clip_data_are_refused_by_both_decoders(corpus):
-    m, enc, parts = _encoded(corpus / "acl" / "09_02_with_scale.acl.sjson")
+@pytest.mark.parametrize("name,frames", [("09_02_with_scale", None), ("13_07", 200)])
+def test_damaged_chunks_and_clip_data_are_refused_by_both_decoders(corpus, name, frames):
+    m, enc, parts = _encoded(corpus / "acl" / f"{name}.acl.sjson", frames)
     rng = np.random.default_rng(7)
     refused = 0
     for trial in range(400):
