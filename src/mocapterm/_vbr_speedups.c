@@ -484,20 +484,30 @@ static inline uint64_t zigzag(int64_t v) { return v >= 0 ? (uint64_t)v << 1 : ((
 
 static inline int bit_length(uint64_t z) { return z ? 64 - __builtin_clzll(z) : 0; }
 
-/* Fewest Rice bits of z[0..n) and the first k that gives them: the cost n (k + 1) +
- * sum(z >> k) is convex in k, so the scan stops once it rises. */
+static inline int64_t rice_cost(const uint64_t *z, Py_ssize_t n, int k) {
+    uint64_t sum = 0;
+    for (Py_ssize_t i = 0; i < n; i++) sum += z[i] >> k;
+    return (int64_t)n * (k + 1) + (int64_t)sum;
+}
+
+/* Fewest Rice bits of z[0..n) and the first k that gives them. The cost n (k + 1) +
+ * sum(z >> k) is convex in k, so the walk starts near log2 of the mean and goes down while
+ * the cost does not rise (ties: the first k), else up while it falls. */
 static int64_t rice_best(const uint64_t *z, Py_ssize_t n, int *k_out) {
-    int64_t best = -1;
-    int best_k = 0;
-    for (int k = 0; k <= MAX_K; k++) {
-        uint64_t sum = 0;
-        for (Py_ssize_t i = 0; i < n; i++) sum += z[i] >> k;
-        int64_t cost = (int64_t)n * (k + 1) + (int64_t)sum;
-        if (best >= 0 && cost > best) break;
-        if (best < 0 || cost < best) { best = cost; best_k = k; }
+    uint64_t total = 0;
+    for (Py_ssize_t i = 0; i < n; i++) total += z[i];
+    int k = n ? (int)floor(log2((double)total / (double)n + 1.0)) - 1 : 0;
+    k = k < 0 ? 0 : k > MAX_K ? MAX_K : k;
+    int64_t cost = rice_cost(z, n, k);
+    int64_t down = k > 0 ? rice_cost(z, n, k - 1) : INT64_MAX;
+    if (down <= cost) {
+        do { k--; cost = down; down = k > 0 ? rice_cost(z, n, k - 1) : INT64_MAX; } while (down <= cost);
+    } else {
+        int64_t up;
+        while (k < MAX_K && (up = rice_cost(z, n, k + 1)) < cost) { k++; cost = up; }
     }
-    *k_out = best_k;
-    return best;
+    *k_out = k;
+    return cost;
 }
 
 typedef struct {
@@ -876,12 +886,12 @@ static PyObject *vertex_errors(PyObject *self, PyObject *args) {
     if (!verts_b || !err_b) goto out;
     double *verts = (double *)PyByteArray_AS_STRING(verts_b), *errors = (double *)PyByteArray_AS_STRING(err_b);
     for (Py_ssize_t i = 0; i < F * J; i++) {
-        double m[3][3], worst = 0.0;
+        double m[3][3], worst = 0.0, sh = shell[i % J];
         quat_axes(rot + 4 * i, m);
         for (int a = 0; a < 3; a++) {
             double e = 0.0;
             for (int k = 0; k < 3; k++) {
-                double arm = m[a][k] * shell[i % J];
+                double arm = m[a][k] * sh;
                 if (wscale) arm = arm * wscale[3 * i + a];
                 double v = pos[3 * i + k] + arm, d = v - target[9 * i + 3 * a + k];
                 verts[9 * i + 3 * a + k] = v;
