@@ -41,3 +41,39 @@ def test_earlier_stream_versions_decode_unchanged(name, accelerated, monkeypatch
     if not accelerated:
         monkeypatch.setattr(vbr_decode, "_c_decode", None)
     assert _digest(McZFile(DATA / name).read_all()) == DIGESTS[name]
+
+
+def test_without_the_accelerator_the_codec_falls_back_to_numpy(corpus):
+    """A process where mocapterm._vbr_speedups cannot be imported (not built) decodes the
+    fixtures to the same digests and encodes a corpus clip to the same bytes."""
+    import subprocess
+    import sys
+    import mocapterm
+    from mocapterm.codecs import get_codec
+    script = f"""
+import sys, hashlib
+sys.modules["mocapterm._vbr_speedups"] = None          # as if it had not been built
+import numpy as np, mocapterm
+from mocapterm.codecs import get_codec, vbr_decode
+from mocapterm.codecs.container import McZFile
+assert not vbr_decode.has_accelerator()
+for name in {sorted(DIGESTS)!r}:
+    m = McZFile({str(DATA)!r} + "/" + name).read_all()
+    h = hashlib.sha256()
+    for a in (m.rotations, m.translations, m.scales):
+        if a is not None:
+            h.update(np.ascontiguousarray(a, "<f8").tobytes())
+    print(h.hexdigest())
+m = mocapterm.load({str(corpus / "acl" / "13_07.acl.sjson")!r}).slice(0, 100)
+codec = get_codec("vbr")
+e = codec.encode(m, codec.resolve({{}}))
+print(hashlib.sha256(e.codec_data + b"".join(e.chunks)).hexdigest())
+"""
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.split()
+    assert lines[:-1] == [DIGESTS[n] for n in sorted(DIGESTS)]
+    m = mocapterm.load(corpus / "acl" / "13_07.acl.sjson").slice(0, 100)
+    codec = get_codec("vbr")
+    e = codec.encode(m, codec.resolve({}))
+    assert lines[-1] == hashlib.sha256(e.codec_data + b"".join(e.chunks)).hexdigest()
