@@ -123,8 +123,7 @@ static inline int read_unary(Reader *r, uint64_t *q) {
 }
 
 static inline int64_t unzigzag(uint64_t z) {
-    int64_t h = (int64_t)(z >> 1);
-    return (z & 1) ? -h - 1 : h;
+    return (int64_t)((z >> 1) ^ (0 - (z & 1)));     /* no branch: the signs are a coin toss */
 }
 
 static inline uint64_t load_be(const uint8_t *p) {
@@ -441,10 +440,15 @@ static int read_chunk(Reader *r, const Clip *c, Py_ssize_t L, Py_ssize_t r0, Py_
             Py_ssize_t lo = o ? o : r0, hi = r1 > o ? r1 : o;
             if (skip_rice(r, k, lo - o) || read_rice(r, k, e + lo, hi - lo) || skip_rice(r, k, L - hi))
                 return -1;
-            for (int p = 0; p < o; p++) {             /* the residuals' cumulative sums */
-                uint64_t sum = 0;
-                for (Py_ssize_t i = 0; i < hi; i++) e[i] = (int64_t)(sum += (uint64_t)e[i]);
-            }
+            /* the residuals' cumulative sums (o of them, in one pass) */
+            uint64_t s1 = 0, s2 = 0;
+            if (o == 1)
+                for (Py_ssize_t i = 0; i < hi; i++) e[i] = (int64_t)(s1 += (uint64_t)e[i]);
+            else if (o == 2)
+                for (Py_ssize_t i = 0; i < hi; i++) {
+                    s1 += (uint64_t)e[i];
+                    e[i] = (int64_t)(s2 += s1);
+                }
         }
     return 0;
 }
