@@ -123,7 +123,7 @@ def vbr_rows(paths):
         enc = codec.encode(m, p)
         parts = _parts(enc)
         j = m.n_joints
-        c_t = cpu_best_of(lambda: [vbr_decode.decode(enc.codec_data, j, parts) for _ in range(20)], repeat=5) / 20
+        c_t = cpu_best_of(lambda: _repeat(20, vbr_decode.decode, enc.codec_data, j, parts), repeat=5) / 20
         np_t = cpu_best_of(lambda: vbr_decode.decode(enc.codec_data, j, parts, accelerated=False), repeat=3)
         pose_us = _random_pose_seconds(codec, header, p, enc, clock=time.process_time) * 1e6
         samples = j * m.n_frames
@@ -137,6 +137,12 @@ def vbr_rows(paths):
                     "one pose at random (us)": f"{pose_us:.1f}", "x ACL (0.38 us)": f"{ACL_POSE_US / pose_us:.3f}",
                     "payload bytes": enc.payload_bytes})
     return out, raw_total / enc_total
+
+
+def _repeat(n: int, fn, *args) -> None:
+    """fn(*args) n times, each result dropped before the next (as a player would)."""
+    for _ in range(n):
+        fn(*args)
 
 
 def encode_speed(paths) -> float:
