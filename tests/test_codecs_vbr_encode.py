@@ -51,3 +51,22 @@ def test_the_probes_refresh_in_c_equals_numpys(corpus, name):
                            {k: None if v is None else v.copy() for k, v in fast.local.items()}, 0.01,
                            accelerated=False)
     assert np.array_equal(fast.verts, slow.verts) and np.array_equal(fast.errors, slow.errors)
+
+
+# SHA-256 of codec data plus chunks, as main at d025c69 (before the C encoder loops) wrote them.
+MAIN_D025C69 = {
+    ("13_07", 100): "3d84222c8602415ef6179318eef623ada10ff858eb97aed3f06782fd0d7d8468",
+    ("09_02_with_scale", None): "ab6b20230b9454fd2b9c1098f75211722f579b777ffa416aed0ef593f26b68da",
+    ("27_06", None): "7fdcce66982c06a1984bb36b8a96362733ff2a71f1f559588f2a28973810d61f",
+}
+
+
+@pytest.mark.parametrize("name,frames", sorted(MAIN_D025C69, key=str))
+def test_the_encoder_writes_what_it_wrote_before_it_was_made_fast(corpus, name, frames):
+    """Same bytes, so the same ratio: the speed-ups changed no choice."""
+    import hashlib
+    m = mocapterm.load(corpus / "acl" / f"{name}.acl.sjson")
+    m = m.slice(0, frames) if frames else m
+    codec = get_codec("vbr")
+    e = codec.encode(m, codec.resolve({}))
+    assert hashlib.sha256(e.codec_data + b"".join(e.chunks)).hexdigest() == MAIN_D025C69[(name, frames)]

@@ -35,13 +35,20 @@ def leverage(motion, shell: np.ndarray) -> np.ndarray:
     sk = motion.skeleton
     pos, _ = motion.world()
     lev = shell.astype(np.float64).copy()
-    for k in range(sk.n_joints):
-        a = int(sk.parents[k])
-        while a >= 0:
-            d = np.linalg.norm(pos[:, k] - pos[:, a], axis=-1).max(initial=0.0) + shell[k]
-            lev[a] = max(lev[a], d)
-            a = int(sk.parents[a])
+    pairs = [(k, a) for k in range(sk.n_joints) for a in _ancestors(sk.parents, k)]
+    if pairs:                                     # every (joint, ancestor) pair at once
+        k, a = np.array(pairs).T
+        d = np.linalg.norm(pos[:, k] - pos[:, a], axis=-1).max(axis=0, initial=0.0) + shell[k]
+        np.maximum.at(lev, a, d)
     return lev
+
+
+def _ancestors(parents, k: int) -> list[int]:
+    out, a = [], int(parents[k])
+    while a >= 0:
+        out.append(a)
+        a = int(parents[a])
+    return out
 
 
 class Search:

@@ -48,7 +48,7 @@ def code_for_step(step: float) -> int:
     """The largest code whose step is at most `step`, clamped to the byte."""
     if not np.isfinite(step) or step <= 0:
         return 0
-    return int(np.clip(np.floor(STEPS_PER_OCTAVE * np.log2(step / STEP_BASE)), 0, MAX_CODE))
+    return min(max(int(np.floor(STEPS_PER_OCTAVE * np.log2(step / STEP_BASE))), 0), MAX_CODE)
 
 
 def ref_to_quat(ref_codes: np.ndarray) -> np.ndarray:
@@ -83,7 +83,7 @@ class Track:
             self.relative = self.vectors
         lo, hi = (self.vectors.min(axis=0), self.vectors.max(axis=0)) if len(self.vectors) else (np.zeros(3), np.zeros(3))
         self._cell = float((hi - lo).max())                 # a grid step at least this is one cell
-        self._mid = (lo + hi) / 2.0
+        self._mid = [float(m) for m in (lo + hi) / 2.0]   # Python floats: the constant test is scalar
         self._ref_q = ref_to_quat(self.ref) if kind == ROTATION else None
         span = np.abs(self.relative).max() if self.relative.size else 0.0
         span = max(span, np.abs(self.vectors).max() if self.vectors.size else 0.0)
@@ -93,9 +93,10 @@ class Track:
         code = min(max(int(code), self.min_code, 0), MAX_CODE)
         step = _STEP_LIST[code]
         if self._cell <= step:                                # one grid cell: constant
-            c = np.round(self._mid / step).astype(np.int64)
-            kind = DEFAULT if not c.any() else CONSTANT
-            return Quantized(kind, code, constant=c, decoded=rebuild_constant(self.kind, c, step))
+            cell = [round(m / step) for m in self._mid]      # half to even, as np.round
+            kind = CONSTANT if any(cell) else DEFAULT
+            return Quantized(kind, code, constant=np.array(cell, np.int64),
+                             decoded=rebuild_constant(self.kind, cell, step))
         n, decoded = self._on_grid(step)
         return Quantized(ANIMATED, code, ref=self.ref if self.kind == ROTATION else None, indices=n,
                          decoded=decoded)
