@@ -584,15 +584,16 @@ done:
     return out;
 }
 
-/* ref * exp(n step / 2) of every sample: the decoder's rotations (fill_rows), for the
- * encoder's trials. */
+/* ref * exp(n step / 2) of every sample (one step for all, or one a sample): the decoder's
+ * rotations (fill_rows), for the encoder's trials. */
 static PyObject *rebuild_rotations(PyObject *self, PyObject *args) {
     Py_buffer nb, sb, rb;
     if (!PyArg_ParseTuple(args, "y*y*y*", &nb, &sb, &rb)) return NULL;
     PyObject *out = NULL;
     Py_ssize_t F = nb.len / (3 * (Py_ssize_t)sizeof(int64_t));
-    if (sb.len != F * (Py_ssize_t)sizeof(double) || rb.len != 4 * (Py_ssize_t)sizeof(double)) {
-        PyErr_SetString(PyExc_ValueError, "rebuild_rotations: one step a sample and one reference");
+    Py_ssize_t n_steps = sb.len / (Py_ssize_t)sizeof(double);
+    if ((n_steps != F && n_steps != 1) || rb.len != 4 * (Py_ssize_t)sizeof(double)) {
+        PyErr_SetString(PyExc_ValueError, "rebuild_rotations: one step, or one a sample, and one reference");
         goto done;
     }
     out = PyByteArray_FromStringAndSize(NULL, F * 4 * (Py_ssize_t)sizeof(double));
@@ -601,7 +602,7 @@ static PyObject *rebuild_rotations(PyObject *self, PyObject *args) {
     const double *steps = sb.buf, *ref = rb.buf;
     double *q = (double *)PyByteArray_AS_STRING(out);
     for (Py_ssize_t f = 0; f < F; f++) {
-        double step = steps[f], h[3], e[4];
+        double step = steps[n_steps == 1 ? 0 : f], h[3], e[4];
         for (int x = 0; x < 3; x++) h[x] = (double)n[3 * f + x] * step / 2.0;
         quat_exp(h, e);
         quat_mul(ref, e, q + 4 * f);

@@ -131,7 +131,7 @@ def rebuild_rotations(n: np.ndarray, step, ref_q: np.ndarray, accelerated: bool 
     """ref_q exp(n step / 2) of one track's indices n [F, 3] (step: a number or one a frame
     [F, 1]): ``rebuild_animated``'s arithmetic, in C when the accelerator is built."""
     if accelerated and _c_rebuild_rotations is not None and len(n):
-        steps = np.ascontiguousarray(np.broadcast_to(np.asarray(step, np.float64).reshape(-1), (len(n),)))
+        steps = np.ascontiguousarray(step, np.float64).reshape(-1)         # one, or one a frame
         out = _c_rebuild_rotations(np.ascontiguousarray(n, np.int64), steps, np.ascontiguousarray(ref_q, np.float64))
         return np.frombuffer(out, np.float64).reshape(len(n), 4)
     return quat.mul(ref_q[None], quat.exp(n * np.asarray(step, np.float64) / 2.0))
