@@ -1081,6 +1081,65 @@ static PyObject *fail(const char *message) {
     return NULL;
 }
 
+/* A chunk's declared frames from the counts sequence (a negative one is refused). */
+static Py_ssize_t chunk_frames(PyObject *count_seq, Py_ssize_t i) {
+    Py_ssize_t L = PyLong_AsSsize_t(PySequence_Fast_GET_ITEM(count_seq, i));
+    if (L < 0 && !PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "vbr decode: a negative frame count");
+    return L;
+}
+
+/* Before anything is allocated: every Rice code past a track's (at most two) heads holds a
+ * 1 bit, so a chunk of L frames holds at least 3 (L - 2) bits a track. */
+static int check_chunk_bits(PyObject *chunk_seq, PyObject *count_seq, Py_ssize_t A, Py_ssize_t start,
+                            Py_ssize_t stop) {
+    Py_ssize_t n_chunks = PySequence_Fast_GET_SIZE(chunk_seq);
+    for (Py_ssize_t i = 0, at = 0; i < n_chunks && at < stop && A; i++) {
+        Py_ssize_t L = chunk_frames(count_seq, i);
+        if (L < 0) return -1;
+        if (at + L > start) {
+            Py_ssize_t len = PyObject_Length(PySequence_Fast_GET_ITEM(chunk_seq, i));
+            if (len < 0) return -1;
+            if (L > 2 && 3 * A * (L - 2) > 8 * len) {
+                PyErr_Format(PyExc_ValueError, "a chunk of %zd bytes cannot hold %zd frames of %zd "
+                             "animated tracks", len, L, A);
+                return -1;
+            }
+        }
+        at += L;
+    }
+    return 0;
+}
+
+/* The work buffers of a decode: a chunk's grid indices and fields. */
+typedef struct {
+    int64_t *idx;
+    Fields fields;
+} Scratch;
+
+/* Rows [r0, r1) of the chunk `data` of L frames into the outputs from row `out_row` on. */
+static int decode_chunk(PyObject *data, Py_ssize_t L, Py_ssize_t r0, Py_ssize_t r1, Py_ssize_t out_row,
+                        const Clip *clip, const double *steps, Scratch *w, double *rot, double *trans,
+                        double *scales) {
+    Py_ssize_t A = clip->n_animated;
+    if (A) {
+        int64_t *grown = realloc(w->idx, A * 3 * L * sizeof *w->idx);
+        if (!grown) { PyErr_NoMemory(); return -1; }
+        w->idx = grown;
+        Py_buffer b;
+        if (PyObject_GetBuffer(data, &b, PyBUF_SIMPLE)) return -1;
+        Reader r;
+        int bad = reader_init(&r, b.buf, b.len) || read_chunk(&r, clip, L, r0, r1, w->idx, &w->fields);
+        PyBuffer_Release(&b);
+        if (bad) { fail(r.error); return -1; }
+    }
+    fill_rows(clip, w->idx, w->fields.offsets, steps, L, r0, r1, out_row, rot, trans, scales);
+    return 0;
+}
+
+static PyObject *new_rows(Py_ssize_t rows, Py_ssize_t J, int width) {
+    return PyByteArray_FromStringAndSize(NULL, rows * J * width * (Py_ssize_t)sizeof(double));
+}
+
 static PyObject *decode(PyObject *self, PyObject *args) {
     Py_buffer clip_buf, steps_buf;
     int n_joints;
@@ -1093,9 +1152,8 @@ static PyObject *decode(PyObject *self, PyObject *args) {
     PyObject *chunk_seq = NULL, *count_seq = NULL;
     Clip clip;
     memset(&clip, 0, sizeof clip);
-    int64_t *idx = NULL;
-    Fields fields;
-    memset(&fields, 0, sizeof fields);
+    Scratch w;
+    memset(&w, 0, sizeof w);
     const double *steps = steps_buf.buf;
     Reader r;
     if (steps_buf.len != N_STEPS * (Py_ssize_t)sizeof(double) || n_joints < 0 || start < 0 || stop < start) {
@@ -1117,62 +1175,29 @@ static PyObject *decode(PyObject *self, PyObject *args) {
         PyErr_SetString(PyExc_ValueError, "vbr decode: one frame count a chunk");
         goto out;
     }
-    /* before anything is allocated: every Rice code past a track's (at most two) heads holds
-     * a 1 bit, so a chunk of L frames holds at least 3 (L - 2) bits a track */
-    for (Py_ssize_t i = 0, at = 0; i < n_chunks && at < stop && clip.n_animated; i++) {
-        Py_ssize_t L = PyLong_AsSsize_t(PySequence_Fast_GET_ITEM(count_seq, i)), A = clip.n_animated;
-        if (L < 0) {
-            if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "vbr decode: a negative frame count");
-            goto out;
-        }
-        if (at + L > start) {
-            PyObject *item = PySequence_Fast_GET_ITEM(chunk_seq, i);
-            Py_ssize_t len = PyObject_Length(item);
-            if (len < 0) goto out;
-            if (L > 2 && 3 * A * (L - 2) > 8 * len) {
-                PyErr_Format(PyExc_ValueError, "a chunk of %zd bytes cannot hold %zd frames of %zd "
-                             "animated tracks", len, L, A);
-                goto out;
-            }
-        }
-        at += L;
-    }
+    if (check_chunk_bits(chunk_seq, count_seq, clip.n_animated, start, stop)) goto out;
     Py_ssize_t rows = stop - start, J = n_joints;
-    rot_b = PyByteArray_FromStringAndSize(NULL, rows * J * 4 * (Py_ssize_t)sizeof(double));
-    trans_b = PyByteArray_FromStringAndSize(NULL, rows * J * 3 * (Py_ssize_t)sizeof(double));
-    scale_b = clip.has_scales ? PyByteArray_FromStringAndSize(NULL, rows * J * 3 * (Py_ssize_t)sizeof(double))
-                              : (Py_INCREF(Py_None), Py_None);
+    rot_b = new_rows(rows, J, 4);
+    trans_b = new_rows(rows, J, 3);
+    if (clip.has_scales) {
+        scale_b = new_rows(rows, J, 3);
+    } else {
+        Py_INCREF(Py_None);
+        scale_b = Py_None;
+    }
     if (!rot_b || !trans_b || !scale_b) goto out;
     double *rot = (double *)PyByteArray_AS_STRING(rot_b), *trans = (double *)PyByteArray_AS_STRING(trans_b);
     double *scales = clip.has_scales ? (double *)PyByteArray_AS_STRING(scale_b) : NULL;
-    if (fields_alloc(&fields, clip.n_animated)) { PyErr_NoMemory(); goto out; }
+    if (fields_alloc(&w.fields, clip.n_animated)) { PyErr_NoMemory(); goto out; }
     Py_ssize_t at = 0, filled = 0;
     for (Py_ssize_t i = 0; i < n_chunks && at < stop; i++) {
-        Py_ssize_t L = PyLong_AsSsize_t(PySequence_Fast_GET_ITEM(count_seq, i));
-        if (L < 0) {
-            if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "vbr decode: a negative frame count");
-            goto out;
-        }
+        Py_ssize_t L = chunk_frames(count_seq, i);
+        if (L < 0) goto out;
         Py_ssize_t r0 = start > at ? start - at : 0, r1 = stop - at < L ? stop - at : L;
         if (r0 < r1) {
-            Py_buffer b;
-            if (PyObject_GetBuffer(PySequence_Fast_GET_ITEM(chunk_seq, i), &b, PyBUF_SIMPLE)) goto out;
-            Py_ssize_t A = clip.n_animated;
-            int bad = 0;
-            int64_t *grown;
-            if (A) {
-                if (!(grown = realloc(idx, A * 3 * L * sizeof *idx))) {
-                    PyErr_NoMemory();
-                    bad = 1;
-                } else if ((idx = grown), 0) {
-                } else if (reader_init(&r, b.buf, b.len) || read_chunk(&r, &clip, L, r0, r1, idx, &fields)) {
-                    fail(r.error);
-                    bad = 1;
-                }
-            }
-            PyBuffer_Release(&b);
-            if (bad) goto out;
-            fill_rows(&clip, idx, fields.offsets, steps, L, r0, r1, at + r0 - start, rot, trans, scales);
+            if (decode_chunk(PySequence_Fast_GET_ITEM(chunk_seq, i), L, r0, r1, at + r0 - start, &clip, steps,
+                             &w, rot, trans, scales))
+                goto out;
             filled += r1 - r0;
         }
         at += L;
@@ -1183,8 +1208,8 @@ static PyObject *decode(PyObject *self, PyObject *args) {
     }
     result = PyTuple_Pack(3, rot_b, trans_b, scale_b);
 out:
-    free(idx);
-    fields_free(&fields);
+    free(w.idx);
+    fields_free(&w.fields);
     clip_free(&clip);
     Py_XDECREF(rot_b);
     Py_XDECREF(trans_b);
@@ -1204,11 +1229,11 @@ static PyMethodDef methods[] = {
      "chunk_bits(indices int64 [F, 3], starts int64 [C], lengths int64 [C]) -> int64 bytearray [C]: "
      "vbr_stream.chunk_bits"},
     {"rebuild_rotations", rebuild_rotations, METH_VARARGS,
-     "rebuild_rotations(indices int64 [F, 3], steps float64 [F], reference float64 [4]) -> float64 "
+     "rebuild_rotations(indices int64 [F, 3], steps float64 [F] or [1], reference float64 [4]) -> float64 "
      "bytearray [F, 4]: ref * exp(indices * step / 2)"},
     {"rigid_trial", rigid_trial, METH_VARARGS,
      "rigid_trial(J, pos, rot, wscale, errors, reach, origin, verts, target, r, t, joint, parent, sub, "
-     "frames, limit) -> (err, d, p0, p1): vbr_probe's trial of one rigid move"},
+     "frames, limit, starts) -> (err, d, p0, p1): vbr_probe's trial of one rigid move"},
     {"rigid_keep", rigid_keep, METH_VARARGS,
      "rigid_keep(J, verts, target, errors, pos, rot, d, p0, p1, sub, frames): a kept move, in place"},
     {"vertex_errors", vertex_errors, METH_VARARGS,
@@ -1218,6 +1243,6 @@ static PyMethodDef methods[] = {
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "mocapterm._vbr_speedups",
-                                    "The vbr codec's decoder in C.", -1, methods};
+                                    "The vbr codec's decoder and encoder loops in C.", -1, methods};
 
 PyMODINIT_FUNC PyInit__vbr_speedups(void) { return PyModule_Create(&module); }
