@@ -2,8 +2,9 @@
 
 The fixtures in tests/data were written by main at d025c69 (stream versions 1 and 2, before
 the C decoder) from CMU clips of the corpus (13_07: frames 0-99; 09_02_with_scale: all 26
-frames, with scale tracks; CMU data, free for any use, as the corpus README says). The digests are SHA-256 of the decoded rotations, translations
-and scales (float64, little-endian) as that code decoded them.
+frames, with scale tracks; CMU data, free for any use, as the corpus README says). The
+digests are SHA-256 of the decoded rotations, translations and scales (float64,
+little-endian) as that code decoded them.
 """
 
 from __future__ import annotations
