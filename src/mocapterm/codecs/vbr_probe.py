@@ -19,9 +19,10 @@ from scratch (the search calls it between passes, so rounding does not accumulat
 Vertices are the joint's position plus its rotation matrix columns times shell x world
 scale (the points of ``metrics.vertex_positions``, without a quaternion rotation per vertex).
 
-The rigid trial and the keeping of its move run in C when the accelerator is built
-(``_vbr_speedups.rigid_trial``, ``rigid_keep``): the same arithmetic frame by frame, without
-numpy's temporaries; tests check that the encoder writes the same bytes either way.
+The rigid trial, the keeping of its move and the refresh run in C when the accelerator is
+built (``_vbr_speedups.rigid_trial``, ``rigid_keep``, ``vertex_errors``): the same
+arithmetic frame by frame, without numpy's temporaries, and a trial stops measuring once its
+verdict is known; tests check that the encoder writes the same bytes either way.
 """
 
 from __future__ import annotations
