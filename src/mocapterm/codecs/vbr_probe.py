@@ -18,6 +18,11 @@ from scratch (the search calls it between passes, so rounding does not accumulat
 
 Vertices are the joint's position plus its rotation matrix columns times shell x world
 scale (the points of ``metrics.vertex_positions``, without a quaternion rotation per vertex).
+
+The rigid trial, the keeping of its move and the refresh run in C when the accelerator is
+built (``_vbr_speedups.rigid_trial``, ``rigid_keep``, ``vertex_errors``): the same
+arithmetic frame by frame, without numpy's temporaries, and a trial stops measuring once its
+verdict is known; tests check that the encoder writes the same bytes either way.
 """
 
 from __future__ import annotations
@@ -27,6 +32,12 @@ import numpy as np
 from ..core import quat
 from . import metrics
 from .vbr_tracks import ROTATION, SCALE, TRANSLATION
+
+try:
+    from .._vbr_speedups import rigid_keep as _c_rigid_keep, rigid_trial as _c_rigid_trial
+    from .._vbr_speedups import vertex_errors as _c_vertex_errors
+except ImportError:  # not built: the numpy path
+    _c_rigid_keep = _c_rigid_trial = _c_vertex_errors = None
 
 
 _FIRST = 8                                    # frames a trial measures before the rest
@@ -107,18 +118,21 @@ class Probe:
     """The candidate's local tracks, their world transforms, vertices and errors, and the
     test of one changed track."""
 
-    def __init__(self, parents, shell, target, origin, local: dict, eps: float):
+    def __init__(self, parents, shell, target, origin, local: dict, eps: float, accelerated: bool = True):
         self.parents = np.asarray(parents, np.int64)
         self.shell = shell
-        self.target = target                      # [F, J, 3, 3] the original's vertices
-        self.origin = origin                      # [F, J, 3] the original's joint positions
+        self.target = np.ascontiguousarray(target, np.float64)   # [F, J, 3, 3] the original's vertices
+        self.origin = np.ascontiguousarray(origin, np.float64)   # [F, J, 3] the original's joint positions
         self.local = local                        # kind -> [F, J, C] (SCALE may be None)
         # A hair under the bound: the rounding of cached transforms (kept rigid moves add up
         # to ~1e-11 cm between refreshes on metre-scale takes) never tips a decode over.
         self._limit = eps * (1 - 1e-7)
         self._subtree = _subtrees(self.parents)
+        self._members = [np.arange(len(self.parents), dtype=np.int64)[s] for s in self._subtree]
+        self._accelerated = accelerated
+        self.errors_shape = self.target.shape[:2]
         self._sub_parents: dict[int, np.ndarray] = {}
-        self._reach = self._reaches()
+        self._reach = np.ascontiguousarray(self._reaches())
         self.refresh()
 
     @classmethod
@@ -147,7 +161,8 @@ class Probe:
 
     # --- the whole candidate ----------------------------------------------------------------
     def set(self, kind: int, joint: int, values: np.ndarray) -> None:
-        """Change a track without measuring (call ``refresh`` before the next trial)."""
+        """Change a track without measuring (call ``refresh`` before the next trial); values
+        [F, C], or one value [C] for every frame."""
         self.local[kind][:, joint] = values
 
     def refresh(self) -> None:
@@ -155,8 +170,18 @@ class Probe:
         l = self.local
         self.pos, self.rot, self.wscale = metrics.object_transforms(
             self.parents, l[ROTATION], l[TRANSLATION], l[SCALE])
-        self.verts = vertices(self.pos, self.rot, self.wscale, self.shell)
-        self.errors = _joint_errors(self.verts, self.target)          # [F, J]
+        # contiguous: the C trial reads and writes them in place
+        self.pos, self.rot = np.ascontiguousarray(self.pos), np.ascontiguousarray(self.rot)
+        self.wscale = None if self.wscale is None else np.ascontiguousarray(self.wscale)
+        if self._accelerated and _c_vertex_errors is not None:
+            f, j = self.errors_shape
+            verts, errors = _c_vertex_errors(f, j, self.pos, self.rot, self.wscale,
+                                             np.ascontiguousarray(self.shell, np.float64), self.target)
+            self.verts = np.frombuffer(verts, np.float64).reshape(f, j, 3, 3)
+            self.errors = np.frombuffer(errors, np.float64).reshape(f, j)
+            return
+        self.verts = np.ascontiguousarray(vertices(self.pos, self.rot, self.wscale, self.shell))
+        self.errors = np.ascontiguousarray(_joint_errors(self.verts, self.target))          # [F, J]
 
     def feasible(self) -> bool:
         return self.errors.max(initial=0.0) <= self._limit
@@ -176,20 +201,43 @@ class Probe:
         """The same test chunk by chunk (frames [starts[c], starts[c + 1])): the change is
         kept in the wanted chunks whose frames stay within the bound; returns those [C]."""
         lengths = np.diff(np.append(starts, len(values)))
-        err, keep = self._trial(kind, joint, values, np.flatnonzero(np.repeat(wanted, lengths)))
+        err, keep = self._trial(kind, joint, values, np.flatnonzero(np.repeat(wanted, lengths)), starts)
         kept = wanted & (np.maximum.reduceat(err, starts) <= self._limit)
         frames = np.flatnonzero(np.repeat(kept, lengths))
         if frames.size:
             keep(frames)
         return kept
 
-    def _trial(self, kind: int, joint: int, values: np.ndarray, frames):
+    def _trial(self, kind: int, joint: int, values: np.ndarray, frames, starts=None):
         """Error [F] of the subtree with the track changed on ``frames`` (0 elsewhere, where
         it is proven within the bound, and, for all frames at once, past a first frame
-        over the bound), and a function that keeps the change on some frames."""
+        over the bound), and a function that keeps the change on some frames. ``values``: the
+        track's samples [F, C], or one value [C] for every frame (a constant)."""
+        if values.ndim == 1:
+            values = np.broadcast_to(values, (len(self.target), len(values)))
         if kind == SCALE:
             return self._fk_trial(kind, joint, values)
+        if self._accelerated and _c_rigid_trial is not None:
+            return self._rigid_trial_c(kind, joint, values, frames, starts)
         return self._rigid_trial(kind, joint, values, frames)
+
+    def _rigid_trial_c(self, kind: int, joint: int, values: np.ndarray, frames, starts):
+        """``_rigid_trial`` in C: the same move, bound and measurement, which stops where the
+        verdict is known (for every frame, or chunk by chunk from ``starts``)."""
+        r = values if kind == ROTATION else self.local[ROTATION][:, joint]
+        t = values if kind == TRANSLATION else self.local[TRANSLATION][:, joint]
+        sub = self._members[joint]
+        err, d, p0, p1 = _c_rigid_trial(
+            len(self.parents), self.pos, self.rot, self.wscale, self.errors, self._reach, self.origin,
+            self.verts, self.target, np.ascontiguousarray(r, np.float64), np.ascontiguousarray(t, np.float64),
+            joint, int(self.parents[joint]), sub, None if isinstance(frames, slice) else frames.astype(np.int64),
+            self._limit, None if starts is None else np.asarray(starts, np.int64))
+
+        def keep(frames):
+            self.local[kind][frames, joint] = values[frames]
+            _c_rigid_keep(len(self.parents), self.verts, self.target, self.errors, self.pos, self.rot, d, p0, p1,
+                          sub, None if isinstance(frames, slice) else np.asarray(frames, np.int64))
+        return np.frombuffer(err, np.float64), keep
 
     def _rigid_trial(self, kind: int, joint: int, values: np.ndarray, frames):
         sub, p = self._subtree[joint], int(self.parents[joint])

@@ -14,11 +14,17 @@ The grid step is a power of two in eighths of an octave: one byte names it.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..core import quat
+
+try:
+    from .._vbr_speedups import rebuild_rotations as _c_rebuild_rotations
+except ImportError:  # not built: the numpy path
+    _c_rebuild_rotations = None
 
 ROTATION, TRANSLATION, SCALE = 0, 1, 2
 DEFAULT, CONSTANT, ANIMATED = 0, 1, 2
@@ -34,11 +40,15 @@ def step_of(code) -> np.ndarray | float:
     return STEP_BASE * 2.0 ** (np.asarray(code, dtype=np.float64) / STEPS_PER_OCTAVE)
 
 
+# step_of(code) of every code as Python floats (equal to numpy's: the quantizer's scalar steps)
+_STEP_LIST = [float(s) for s in STEP_BASE * 2.0 ** (np.arange(MAX_CODE + 1, dtype=np.float64) / STEPS_PER_OCTAVE)]
+
+
 def code_for_step(step: float) -> int:
     """The largest code whose step is at most `step`, clamped to the byte."""
     if not np.isfinite(step) or step <= 0:
         return 0
-    return int(np.clip(np.floor(STEPS_PER_OCTAVE * np.log2(step / STEP_BASE)), 0, MAX_CODE))
+    return min(max(int(np.floor(STEPS_PER_OCTAVE * np.log2(step / STEP_BASE))), 0), MAX_CODE)
 
 
 def ref_to_quat(ref_codes: np.ndarray) -> np.ndarray:
@@ -55,7 +65,7 @@ class Quantized:
     constant: np.ndarray | None = None     # [3] grid indices
     ref: np.ndarray | None = None          # [3] coarse codes (animated rotations)
     indices: np.ndarray | None = None      # [F, 3] grid indices (animated)
-    decoded: np.ndarray | None = None      # [F, 4] quaternions or [F, 3] vectors
+    decoded: np.ndarray | None = None      # [F, 4] quaternions or [F, 3] vectors ([4] or [3]: constant)
 
 
 class Track:
@@ -71,20 +81,22 @@ class Track:
         else:
             self.vectors = np.asarray(values, dtype=np.float64) - (1.0 if kind == SCALE else 0.0)
             self.relative = self.vectors
-        self._lo, self._hi = (self.vectors.min(axis=0), self.vectors.max(axis=0)) if len(self.vectors) else (0, 0)
+        lo, hi = (self.vectors.min(axis=0), self.vectors.max(axis=0)) if len(self.vectors) else (np.zeros(3), np.zeros(3))
+        self._cell = float((hi - lo).max())                 # a grid step at least this is one cell
+        self._mid = [float(m) for m in (lo + hi) / 2.0]   # Python floats: the constant test is scalar
         self._ref_q = ref_to_quat(self.ref) if kind == ROTATION else None
         span = np.abs(self.relative).max() if self.relative.size else 0.0
         span = max(span, np.abs(self.vectors).max() if self.vectors.size else 0.0)
         self.min_code = code_for_step(span / MAX_INDEX) + 1 if span > 0 else 0
 
     def quantize(self, code: int) -> Quantized:
-        code = int(np.clip(max(code, self.min_code), 0, MAX_CODE))
-        step = float(step_of(code))
-        lo, hi = self._lo, self._hi
-        if np.all(hi - lo <= step):                           # one grid cell: constant
-            c = np.round((lo + hi) / 2.0 / step).astype(np.int64)
-            kind = DEFAULT if not c.any() else CONSTANT
-            return Quantized(kind, code, constant=c, decoded=self._rebuild_constant(c, step, len(self.vectors)))
+        code = min(max(int(code), self.min_code, 0), MAX_CODE)
+        step = _STEP_LIST[code]
+        if self._cell <= step:                                # one grid cell: constant
+            cell = [round(m / step) for m in self._mid]      # half to even, as np.round
+            kind = CONSTANT if any(cell) else DEFAULT
+            return Quantized(kind, code, constant=np.array(cell, np.int64),
+                             decoded=rebuild_constant(self.kind, cell, step))
         n, decoded = self._on_grid(step)
         return Quantized(ANIMATED, code, ref=self.ref if self.kind == ROTATION else None, indices=n,
                          decoded=decoded)
@@ -99,21 +111,30 @@ class Track:
         """Grid indices and decoded samples for a step (a number, or one a frame [F, 1]);
         the decoder's arithmetic (``rebuild_animated``)."""
         n = np.round(self.relative / step).astype(np.int64)
-        v = n * step
         if self.kind == ROTATION:
-            return n, quat.mul(self._ref_q[None], quat.exp(v / 2.0))
-        return n, v + (1.0 if self.kind == SCALE else 0.0)
-
-    def _rebuild_constant(self, c: np.ndarray, step: float, n_frames: int) -> np.ndarray:
-        return np.broadcast_to(rebuild_constant(self.kind, c, step), (n_frames, 4 if self.kind == ROTATION else 3))
+            return n, rebuild_rotations(n, step, self._ref_q)
+        return n, n * step + (1.0 if self.kind == SCALE else 0.0)
 
 
 def rebuild_constant(kind: int, c: np.ndarray, step: float) -> np.ndarray:
     """The decoded value of a constant track: a quaternion [4] or a vector [3]."""
+    if kind == ROTATION:                  # quat.exp(c step / 2), its arithmetic in scalars
+        h0, h1, h2 = (float(x) * step / 2.0 for x in c)
+        a = math.sqrt(h0 * h0 + h1 * h1 + h2 * h2)
+        sinc = 1.0 if a < quat._EPS else math.sin(a) / a
+        return np.array([math.cos(a), h0 * sinc, h1 * sinc, h2 * sinc])
     v = np.asarray(c, dtype=np.float64) * step
-    if kind == ROTATION:
-        return quat.exp(v / 2.0)
     return v + (1.0 if kind == SCALE else 0.0)
+
+
+def rebuild_rotations(n: np.ndarray, step, ref_q: np.ndarray, accelerated: bool = True) -> np.ndarray:
+    """ref_q exp(n step / 2) of one track's indices n [F, 3] (step: a number or one a frame
+    [F, 1]): ``rebuild_animated``'s arithmetic, in C when the accelerator is built."""
+    if accelerated and _c_rebuild_rotations is not None and len(n):
+        steps = np.ascontiguousarray(step, np.float64).reshape(-1)         # one, or one a frame
+        out = _c_rebuild_rotations(np.ascontiguousarray(n, np.int64), steps, np.ascontiguousarray(ref_q, np.float64))
+        return np.frombuffer(out, np.float64).reshape(len(n), 4)
+    return quat.mul(ref_q[None], quat.exp(n * np.asarray(step, np.float64) / 2.0))
 
 
 def rebuild_animated(kind: int, n: np.ndarray, step, ref: np.ndarray | None) -> np.ndarray:
