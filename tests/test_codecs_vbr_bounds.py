@@ -18,12 +18,14 @@ from mocapterm.core.motion import Motion
 from mocapterm.core.skeleton import Skeleton
 from mocapterm.errors import FormatError
 
-CLAIMED = 10 ** 8
+# Under the container's own bound (524,288 joint-frames a chunk, tested with its files), so
+# the claim reaches the vbr decoder's: a chunk no longer than the clip's chunk size.
+CLAIMED = 500_000
 
 
 def _root_motion(corpus, frames: int) -> Motion:
     """The hip joint alone of a CMU clip (its rotation and translation move): one joint, so
-    the container's own bound on joints times frames lets 10^8 frames through to the codec."""
+    the container's own bound on joints times frames lets the claim through to the codec."""
     m = mocapterm.load(corpus / "acl" / "13_07.acl.sjson")
     sk = Skeleton(["hip"], [-1], m.skeleton.offsets[1:2], units=m.skeleton.units)
     return Motion(sk, m.fps, m.rotations[:frames, 1:2], m.translations[:frames, 1:2], channels=[m.channels[1]])
@@ -45,7 +47,7 @@ def _crafted(corpus, tmp_path, claimed: int, params: dict | None = None):
 def test_a_chunk_claiming_more_frames_than_the_chunk_size_is_refused(corpus, tmp_path):
     path = _crafted(corpus, tmp_path, CLAIMED)
     assert path.stat().st_size < 400
-    with pytest.raises(FormatError, match="declares 100000000 frames; this clip's chunks hold at most 64"):
+    with pytest.raises(FormatError, match="declares 500000 frames; this clip's chunks hold at most 64"):
         McZFile(path).read_all()
 
 
@@ -76,5 +78,5 @@ def test_decompressing_the_crafted_file_stays_small_and_says_one_line(corpus, tm
     code, peak_kb, *err = out.splitlines()
     assert int(code) != 0
     assert int(peak_kb) < 200 * 1024, f"peak {int(peak_kb) // 1024} MB"
-    assert len(err) == 1 and "declares 100000000 frames" in err[0] and "crafted.mcz" in err[0]
+    assert len(err) == 1 and "declares 500000 frames" in err[0] and "crafted.mcz" in err[0]
     assert not (tmp_path / "out.bvh").exists()
