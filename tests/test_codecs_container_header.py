@@ -43,6 +43,7 @@ def test_version_1_files_keep_their_skeleton_meta():
     assert len(m.skeleton.meta["acl_bind"]) == 44 and m.skeleton.meta["vertex_distance"][0] == 3.0
 
 
+@pytest.mark.corpus
 @pytest.mark.parametrize("path", ACL_CLIPS, ids=lambda p: p.name)
 def test_the_44_bone_cmu_header_is_at_most_1_kb(path):
     motion = mocapterm.load(path)
@@ -50,6 +51,7 @@ def test_the_44_bone_cmu_header_is_at_most_1_kb(path):
     assert _header_size(data) <= 1024
 
 
+@pytest.mark.corpus
 @pytest.mark.parametrize("path", ACL_CLIPS[:3] + CMU_BVH[:2], ids=lambda p: p.name)
 def test_the_header_keeps_the_skeleton(path, tmp_path):
     motion = mocapterm.load(path)

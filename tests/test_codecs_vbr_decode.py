@@ -55,12 +55,14 @@ def _check_clip(m, enc, parts, rng):
 
 
 @needs_c
+@pytest.mark.corpus
 @pytest.mark.parametrize("path", ACL_CLIPS, ids=lambda p: p.name)
 def test_c_and_numpy_decoders_equal_on_acl_clips(path):
     _check_clip(*_encoded(path), np.random.default_rng(len(path.name)))
 
 
 @needs_c
+@pytest.mark.corpus
 @pytest.mark.parametrize("path", BVH_CLIPS, ids=lambda p: p.name)
 def test_c_and_numpy_decoders_equal_on_bvh_clips(path):
     _check_clip(*_encoded(path, BVH_FRAMES), np.random.default_rng(len(path.name)))

@@ -20,6 +20,7 @@ built = vbr_probe._c_rigid_trial is not None and vbr_stream._c_chunk_bits is not
     and vbr_tracks._c_rebuild_rotations is not None and vbr_stream._c_write_chunks is not None
 
 
+@pytest.mark.corpus
 @pytest.mark.skipif(not built, reason="the C accelerator is not built")
 @pytest.mark.parametrize("path", CLIPS, ids=lambda p: p.name)
 def test_c_helpers_write_the_numpy_encoders_bytes(path, monkeypatch):

@@ -249,7 +249,8 @@ def _make_temp_folder(target: Path) -> Path:
         except OSError as exc:   # a read-only or special folder
             raise UsageError(f"{printable(target)}: cannot write here "
                              f"({exc.strerror or exc})") from None
-    raise UsageError(f"{printable(target)}: cannot make a temporary file beside it")
+    raise UsageError(f"{printable(target)}: cannot write here (no temporary file can be made "
+                     "beside it)")
 
 
 def _remove_if_empty(folder: Path) -> None:

@@ -1,7 +1,8 @@
 """The local engine: worker processes on this machine, one task at a time each.
 
-Workers are started with multiprocessing's "spawn" method: nothing is forked from a
-process that runs threads (the TUI starts batches from a worker thread), and a worker
+Workers are plain child processes (``mocapterm.services.worker``) that take pickled tasks
+over a pair of pipes: nothing is forked from a process that runs threads (the TUI starts
+batches from a worker thread), nothing re-runs the parent's main script, and a worker
 imports only what its tasks need. Each worker caps its own address space (the memory
 limit); the parent enforces the time limit by stopping a worker whose task runs too long
 and starting another in its place. A worker that dies (killed, out of memory, a crash in
@@ -10,19 +11,20 @@ a C extension) costs only its task, which is reported with the cause.
 
 from __future__ import annotations
 
-import multiprocessing
 import os
 import signal
+import subprocess
+import sys
 import threading
 import time
 from collections import deque
 from collections.abc import Iterable, Iterator
 from multiprocessing.connection import Connection, wait
 
-from .jobs import Limits, Outcome, Task, run_inline
+from .jobs import Limits, Outcome, Task
+from .worker import READY
 
 _POLL_S = 0.2
-READY = "ready"         # a worker's first message: imported and waiting (its deadlines start now)
 
 
 def cores() -> int:
@@ -32,36 +34,19 @@ def cores() -> int:
     return os.cpu_count() or 1
 
 
-def _serve(conn: Connection, memory_bytes: int | None) -> None:
-    """A worker's loop: receive a Task, send back its Outcome, until told to stop (None)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)    # the parent decides when to stop
-    if memory_bytes:
-        import resource
-        resource.setrlimit(resource.RLIMIT_AS, (memory_bytes, memory_bytes))
-    conn.send(READY)
-    while True:
-        try:
-            task = conn.recv()
-        except EOFError:
-            return
-        if task is None:
-            return
-        try:
-            outcome = run_inline(task)
-        except MemoryError:
-            outcome = Outcome(task.key, error=Limits(None, memory_bytes).describe_memory()
-                              if memory_bytes else "ran out of memory")
-            conn.send(outcome)
-            return                                  # a fresh worker for what comes next
-        conn.send(outcome)
-
-
 class _Worker:
-    def __init__(self, context, limits: Limits):
-        self.conn, child = multiprocessing.Pipe()
-        self.process = context.Process(target=_serve, args=(child, limits.memory_bytes), daemon=True)
-        self.process.start()
-        child.close()
+    def __init__(self, limits: Limits):
+        to_child, inbox = os.pipe()
+        outbox, from_child = os.pipe()
+        cmd = [sys.executable, "-m", "mocapterm.services.worker", str(to_child), str(from_child),
+               str(limits.memory_bytes or 0)]
+        self.process = subprocess.Popen(cmd, pass_fds=(to_child, from_child),
+                                        stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL)
+        os.close(to_child)
+        os.close(from_child)
+        self.inbox = Connection(inbox, readable=False)      # what the worker reads
+        self.conn = Connection(outbox, writable=False)      # what it answers
+        self.inbox.send(sys.path)
         self.task: Task | None = None
         self.ready = False
         self.timeout_s: float | None = None
@@ -74,7 +59,7 @@ class _Worker:
         self.deadline = float("inf")
         if self.ready:
             self._start_clock()
-        self.conn.send(task)
+        self.inbox.send(task)
 
     def became_ready(self) -> None:
         self.ready = True
@@ -84,20 +69,32 @@ class _Worker:
     def _start_clock(self) -> None:
         self.deadline = time.monotonic() + self.timeout_s if self.timeout_s else float("inf")
 
+    @property
+    def alive(self) -> bool:
+        return self.process.poll() is None
+
     def stop(self, kill: bool = False) -> None:
-        if self.process.is_alive():
+        if self.alive:
             if kill:
                 self.process.kill()
             else:
                 try:
-                    self.conn.send(None)
+                    self.inbox.send(None)
                 except OSError:
                     pass
-            self.process.join(timeout=2)
-            if self.process.is_alive():
+            try:
+                self.process.wait(timeout=2)
+            except subprocess.TimeoutExpired:
                 self.process.kill()
-                self.process.join()
+                self.process.wait()
+        self.inbox.close()
         self.conn.close()
+
+    def exit_status(self) -> int | None:
+        try:
+            return self.process.wait(timeout=1)
+        except subprocess.TimeoutExpired:
+            return None
 
 
 class LocalEngine:
@@ -108,7 +105,6 @@ class LocalEngine:
     def __init__(self, workers: int | None = None, limits: Limits | None = None):
         self.workers = max(1, workers or cores())
         self.limits = limits or Limits.default(self.workers)
-        self._context = multiprocessing.get_context("spawn")
         self._idle: list[_Worker] = []
 
     def run(self, tasks: Iterable[Task], cancel: threading.Event | None = None) -> Iterator[Outcome]:
@@ -117,7 +113,7 @@ class LocalEngine:
         try:
             while True:
                 while queue and len(running) < self.workers and not _set(cancel):
-                    worker = self._idle.pop() if self._idle else _Worker(self._context, self.limits)
+                    worker = self._idle.pop() if self._idle else _Worker(self.limits)
                     worker.give(queue.popleft(), self.limits.timeout_s)
                     running.append(worker)
                 if not running or _set(cancel):
@@ -137,7 +133,7 @@ class LocalEngine:
         """Wait a little for results, deaths and deadlines: (outcome, worker, reusable)."""
         by_handle = {}
         for worker in running:
-            by_handle[worker.conn] = by_handle[worker.process.sentinel] = worker
+            by_handle[worker.conn] = worker         # (a worker that dies closes it: EOF)
         finished: dict[int, tuple[Outcome, _Worker, bool]] = {}
         for ready in wait(list(by_handle), timeout=_POLL_S):
             worker = by_handle[ready]
@@ -151,7 +147,7 @@ class LocalEngine:
                 finished[id(worker)] = (self._lost(worker), worker, False)
             else:
                 fresh = outcome.error is None or not outcome.error.startswith("stopped at the memory")
-                finished[id(worker)] = (outcome, worker, fresh and worker.process.is_alive())
+                finished[id(worker)] = (outcome, worker, fresh and worker.alive)
         now = time.monotonic()
         for worker in running:
             if worker.deadline < now and id(worker) not in finished:
@@ -167,8 +163,7 @@ class LocalEngine:
             return None
 
     def _lost(self, worker: _Worker) -> Outcome:
-        worker.process.join(timeout=1)
-        code = worker.process.exitcode
+        code = worker.exit_status()
         if code is not None and code < 0:
             name = signal.Signals(-code).name if -code in signal.valid_signals() else str(-code)
             cause = f"the worker was stopped by {name}"
