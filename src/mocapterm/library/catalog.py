@@ -19,7 +19,7 @@ from ..errors import UsageError
 CATALOG_DIR = ".mocapterm"
 CATALOG_NAME = "catalog.sqlite"
 CATALOG_ENV = "MOCAPTERM_CATALOG"
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2      # 2: descriptors and qa_flags (added to a version 1 catalogue on open)
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT);
@@ -48,6 +48,19 @@ CREATE TABLE IF NOT EXISTS clip_text (
 );
 CREATE VIRTUAL TABLE IF NOT EXISTS clips_fts USING fts5(
     name, path, tags, note, joint_names, tokenize='unicode61 remove_diacritics 2');
+-- Motion descriptors (library/descriptors.py): int8 windows, NULL data for a clip no joint
+-- map describes. `hash` is the content they were computed from: another hash is stale.
+CREATE TABLE IF NOT EXISTS descriptors (
+    id INTEGER PRIMARY KEY REFERENCES clips(id) ON DELETE CASCADE,
+    hash TEXT, version INTEGER NOT NULL, joint_map TEXT, stature REAL,
+    frames30 INTEGER, data BLOB
+);
+-- Capture QA (library/qa.py): the kinds found (space-separated, for search), the share of
+-- missing marker samples, and the flags as zlib-compressed JSON.
+CREATE TABLE IF NOT EXISTS qa_flags (
+    id INTEGER PRIMARY KEY REFERENCES clips(id) ON DELETE CASCADE,
+    hash TEXT, kinds TEXT NOT NULL DEFAULT '', gaps REAL, flags BLOB
+);
 """
 
 # What a scan writes for a file (the probe's keys); tags, notes and ratios belong to the user.
@@ -233,8 +246,46 @@ class Catalog:
                 self.db.execute("INSERT OR REPLACE INTO clip_text(id, joint_names, warnings) "
                                 "VALUES (?, ?, ?)", (clip_id, r.get("joint_names") or "[]",
                                                      r.get("warnings") or "[]"))
+                if "qa" in r:
+                    self._record_insight(clip_id, r)
                 ids.append(clip_id)
             self._reindex(ids)
+
+    def _record_insight(self, clip_id: int, r: dict) -> None:
+        """The descriptor and QA fields of a probe row (library/insight.py makes them)."""
+        from .insight import descriptor_values, qa_values
+        self.db.execute("INSERT OR REPLACE INTO descriptors(id, hash, version, joint_map, stature, "
+                        "frames30, data) VALUES (?, ?, ?, ?, ?, ?, ?)", (clip_id, *descriptor_values(r)))
+        self.db.execute("INSERT OR REPLACE INTO qa_flags(id, hash, kinds, gaps, flags) VALUES "
+                        "(?, ?, ?, ?, ?)", (clip_id, *qa_values(r)))
+
+    def descriptor_rows(self):
+        """(path, fps, frames, frames30, data) of every clip whose descriptor is fresh (its
+        content hash is the clip's) and not empty, deleted clips left out."""
+        from .descriptors import VERSION
+        return self.db.execute(
+            "SELECT c.path, c.fps, c.frames, d.frames30, d.data FROM clips c JOIN descriptors d "
+            "ON d.id = c.id WHERE c.deleted_at IS NULL AND d.hash = c.hash AND d.version = ? "
+            "AND d.data IS NOT NULL ORDER BY c.path", (VERSION,))
+
+    def without_insight(self) -> list[str]:
+        """Paths of readable clips (not deleted, no error) with no fresh descriptor or QA."""
+        from .descriptors import VERSION
+        rows = self.db.execute(
+            "SELECT c.path FROM clips c LEFT JOIN descriptors d ON d.id = c.id LEFT JOIN qa_flags q "
+            "ON q.id = c.id WHERE c.deleted_at IS NULL AND c.error IS NULL AND (d.id IS NULL OR "
+            "d.hash IS NOT c.hash OR d.version != ? OR q.id IS NULL OR q.hash IS NOT c.hash) "
+            "ORDER BY c.path", (VERSION,))
+        return [p for (p,) in rows]
+
+    def qa_of(self, clip_id: int) -> dict | None:
+        """The QA of a clip ({"kinds", "gaps", "flags"}), None if it has none or it is stale."""
+        row = self.db.execute("SELECT q.kinds, q.gaps, q.flags FROM qa_flags q JOIN clips c ON "
+                              "c.id = q.id WHERE q.id = ? AND q.hash IS c.hash", (clip_id,)).fetchone()
+        if row is None:
+            return None
+        from .insight import unpack_flags
+        return {"kinds": row[0].split(), "gaps": row[1], "flags": unpack_flags(row[2])}
 
     def _inherit(self, clip_id: int, digest: str) -> None:
         old = self.db.execute(

@@ -66,6 +66,7 @@ def probe(path: str, rel: str, *, validate: bool = False, known_hash: str | None
         row.update(error=describe_error(exc, path), unrecognised=True)   # no format claims it
         return row
     row["format"] = fmt.name
+    data = None
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", MocaptermWarning)
@@ -84,7 +85,25 @@ def probe(path: str, rel: str, *, validate: bool = False, known_hash: str | None
         row["error"] = problem
         return row
     row.update(_metadata(meta, path))
+    if data is not None:
+        row.update(_insight(data))
+        if "insight_error" in row:
+            row["warnings"] = json.dumps(json.loads(row["warnings"]) + [row.pop("insight_error")])
+            row["n_warnings"] += 1
     return row
+
+
+def _insight(data) -> dict:
+    """Descriptors and QA of a fully read clip; a failure is recorded as a warning (with
+    empty results, so the clip is not read again for them) and never stops the scan."""
+    from .insight import analyse
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            return analyse(data)
+    except Exception as exc:    # a bug in the analysis must not lose the clip's row
+        return {"descriptor": "", "qa": "[]", "qa_kinds": "", "qa_gaps": None,
+                "insight_error": f"descriptors and QA failed: {type(exc).__name__}: {exc}"}
 
 
 MAX_FRAMES = 2 ** 40       # a header claiming more frames than this is not believed

@@ -40,5 +40,12 @@ def register_renderers(register):
 
 
 @hookspec
+def register_joint_maps(register):
+    """Contribute joint naming conventions for motion descriptors: ``register(joint_map)``
+    for each :class:`mocapterm.library.jointmap.JointMap` (name, kind "skeleton" or
+    "markers", points: canonical point -> the joint or marker names that stand for it)."""
+
+
+@hookspec
 def register_commands(cli):
     """Add click commands or groups to the ``mocapterm`` command group ``cli``."""

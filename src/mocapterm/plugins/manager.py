@@ -45,6 +45,7 @@ BUILTIN_PLUGINS: tuple[str, ...] = (
     "mocapterm.plugins.scaffold",
     "mocapterm.synthesis.plugin",
     "mocapterm.library.commands",
+    "mocapterm.library.insight_commands",
     "mocapterm.tui.commands",
 )
 
