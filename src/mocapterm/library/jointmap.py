@@ -75,12 +75,14 @@ def problem(obj) -> str | None:
 
 
 def best_map(maps, names: list[str], kind: str) -> tuple[str, dict[str, list[int]]] | None:
-    """The map of ``kind`` that finds the most canonical points among ``names`` (the
-    first in precedence order on a tie), with what it found; None when no map finds
-    enough to describe the clip (``REQUIRED`` and ``MIN_FOUND`` points)."""
+    """The map that finds the most canonical points among ``names`` (the first in
+    precedence order on a tie), with what it found; None when no map finds enough to
+    describe the clip (``REQUIRED`` and ``MIN_FOUND`` points). A skeleton is named by
+    skeleton maps only; markers by marker maps, or by a skeleton map when the markers are
+    joint positions (a skeleton exported as a TRC keeps its joint names)."""
     best = None
     for m in maps:
-        if m.kind != kind:
+        if m.kind != kind and not (kind == "markers" and m.kind == "skeleton"):
             continue
         found = m.resolve(names)
         if best is None or len(found) > len(best[1]):

@@ -42,8 +42,10 @@ MOVING_REST = 0.05             # statures/s: the mean speed of the rest of the b
 CONTACT_HEIGHT = 0.02          # statures above the foot's own lowest height
 CONTACT_VSPEED = 0.25          # statures/s vertically
 CONTACT_MIN_S = 0.3            # a foot stays down this long to be standing (a swing passes by)
-SKATE_SPEED = 0.25             # statures/s along the floor while in contact
-SKATE_MIN_S = 0.25             # seconds of sliding
+CONTACT_MAX_SPEED = 0.6        # statures/s: a foot faster than this along the floor is swinging or
+                               # sliding on purpose (a dance step), not standing
+SKATE_SPEED = 0.15             # statures/s (25 cm/s for 1.7 m) along the floor while standing
+SKATE_MIN_S = 0.4              # seconds of sliding (a pivot on the toes or heel is shorter)
 TPOSE_ARM_LEVEL = 0.35         # |vertical part| / length of the shoulder-to-hand vector at most
 TPOSE_EXTENSION = 0.85         # of the longest shoulder-to-hand distance of the clip
 MAX_FLAGS_PER_KIND = 64        # a broken file would otherwise list every frame
@@ -280,8 +282,9 @@ def _to_source(body: BodyPoints, flags: list[Flag]) -> list[Flag]:
 
 
 def skating(body: BodyPoints) -> list[Flag]:
-    """Feet sliding on the floor: in contact (within CONTACT_HEIGHT of the foot's own lowest
-    height, barely moving up or down) yet moving along the floor faster than SKATE_SPEED."""
+    """Feet sliding while they stand: a foot within CONTACT_HEIGHT of its own lowest height,
+    barely moving up or down and slower than CONTACT_MAX_SPEED for CONTACT_MIN_S stands;
+    moving along the floor faster than SKATE_SPEED for SKATE_MIN_S while standing skates."""
     pos = body.positions / body.stature
     up = body.up
     h = [(up + 1) % 3, (up + 2) % 3]
@@ -292,9 +295,9 @@ def skating(body: BodyPoints) -> list[Flag]:
             continue
         v = np.gradient(np.nan_to_num(p), axis=0) * RATE
         floor = np.nanpercentile(p[:, up], 2)
-        low = (p[:, up] - floor < CONTACT_HEIGHT) & (np.abs(v[:, up]) < CONTACT_VSPEED)
-        contact = _long_runs(low, int(round(CONTACT_MIN_S * RATE)))
         speed = np.linalg.norm(v[:, h], axis=-1)
+        low = (p[:, up] - floor < CONTACT_HEIGHT) & (np.abs(v[:, up]) < CONTACT_VSPEED) & (speed < CONTACT_MAX_SPEED)
+        contact = _long_runs(low, int(round(CONTACT_MIN_S * RATE)))
         slide = contact & (speed > SKATE_SPEED)
         flags += _flags_of("skate", slide[:, None], [foot], "joint", speed[:, None],
                            min_len=int(round(SKATE_MIN_S * RATE)), unit="_statures_per_s")

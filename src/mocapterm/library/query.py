@@ -13,6 +13,9 @@ and filters, all ANDed.
   a glob (``path:cmu/*``); ``joint:`` a joint or marker name.
 - ``has:error|warnings|note|tags|ratio``, ``deleted:no|yes|any`` (default no),
   ``sort:FIELD`` or ``sort:-FIELD`` (descending).
+- capture QA (a clip read in full, see docs/qa.md): ``qa:KIND`` (``qa:pop``, ``qa:gap,nan``
+  for either, ``qa:any`` for any flag, ``-qa:any`` for none) and ``gaps:`` the share of
+  missing marker samples (``gaps:>5%``, ``gaps:>0.05``, ``gaps:1%..10%``).
 
 Any filter takes a leading ``-`` to negate it. Bad syntax raises UsageError saying where.
 """
@@ -36,7 +39,9 @@ SORTS = {"name": "c.name", "path": "c.path", "format": "c.format", "kind": "c.ki
          "duration": "c.duration", "fps": "c.fps", "frames": "c.frames", "joints": "c.joints",
          "markers": "c.markers", "size": "c.size", "ratio": "c.ratio", "tags": "c.tags",
          "mtime": "c.mtime_ns", "scanned": "c.scanned_at"}
-KEYS = sorted({*NUMERIC, *EXACT, *PREFIX, *SUBSTRING, "tag", "joint", "has", "deleted", "sort"})
+QA_KINDS = ("nan", "frozen", "pop", "teleport", "skate", "tpose", "gap")   # library/qa.py KINDS
+KEYS = sorted({*NUMERIC, *EXACT, *PREFIX, *SUBSTRING, "tag", "joint", "has", "deleted", "sort",
+               "qa", "gaps"})
 
 _SIZE_UNITS = {"": 1, "b": 1, "k": 1024, "kb": 1024, "kib": 1024, "m": 1024 ** 2, "mb": 1024 ** 2,
                "mib": 1024 ** 2, "g": 1024 ** 3, "gb": 1024 ** 3, "gib": 1024 ** 3}
@@ -152,6 +157,10 @@ class _Compiler:
             return self._add(t, f"c.{PREFIX[t.key]} LIKE ? ESCAPE '\\'", _like_escape(t.value.lower()) + "%")
         if t.key in SUBSTRING:
             return self._substring(t, SUBSTRING[t.key])
+        if t.key == "qa":
+            return self._qa(t)
+        if t.key == "gaps":
+            return self._gaps(t)
         if t.key == "has":
             cond = HAS.get(t.value.lower())
             if cond is None:
@@ -201,6 +210,28 @@ class _Compiler:
             return self._add(t, cond, *["% " + _like_escape(v) + " %" for v in values])
         column = EXACT[t.key]
         return self._add(t, f"lower(c.{column}) IN ({', '.join('?' * len(values))})", *values)
+
+    def _qa(self, t: Term):
+        kinds = [v.strip().lower() for v in t.value.split(",") if v.strip()]
+        bad = [k for k in kinds if k not in QA_KINDS and k != "any"]
+        if not kinds or bad:
+            raise self._error(t, f"a QA kind: {', '.join(QA_KINDS)} or any (a,b for either)")
+        if "any" in kinds:
+            return self._add(t, "EXISTS (SELECT 1 FROM qa_flags q WHERE q.id = c.id AND q.hash IS c.hash "
+                                "AND q.kinds != '')")
+        cond = " OR ".join(["(' ' || q.kinds || ' ') LIKE ?"] * len(kinds))
+        return self._add(t, f"EXISTS (SELECT 1 FROM qa_flags q WHERE q.id = c.id AND q.hash IS c.hash "
+                            f"AND ({cond}))", *[f"% {k} %" for k in kinds])
+
+    def _gaps(self, t: Term):
+        column = "(SELECT q.gaps FROM qa_flags q WHERE q.id = c.id AND q.hash IS c.hash)"
+        value = t.value.strip()
+        share = lambda text: self._number(t, text.rstrip("%"), {"": 1}) / (100.0 if text.strip().endswith("%") else 1.0)  # noqa: E731
+        if ".." in value:
+            lo, _, hi = value.partition("..")
+            return self._add(t, f"{column} BETWEEN ? AND ?", share(lo), share(hi))
+        op = next((o for o in _OPS if value.startswith(o)), "=")
+        return self._add(t, f"{column} {op} ?", share(value[len(op):] if value.startswith(op) else value))
 
     def _substring(self, t: Term, column: str):
         if any(ch in t.value for ch in "*?["):

@@ -34,6 +34,7 @@ MIN_COVER = 0.5           # share of the query a match must overlap
 REFINE = 24               # clips the refinement looks at
 REFINE_REACH = 2          # windows either side of a coarse offset
 CANDIDATES = 3            # coarse offsets (local minima) refined for each clip
+MISSING_COST = 10.0       # int8 steps a query pays for the share of it that overhangs the clip
 SCORE_SCALE = 6.0         # int8 steps (6% of the stature) where the score is 0.5
 DUPLICATE_DISTANCE = 9.0  # at most this distance once each feature's constant offset is taken out ...
 DUPLICATE_SHAPE = 0.85    # ... the features moving alike (see _shape_agreement) ...
@@ -155,7 +156,8 @@ class Index:
         good = (hi == lo) & (count >= max(1, int(np.ceil(MIN_COVER * len(pos)))))
         if exclude is not None:
             good &= hi != exclude
-        dist = np.where(good, total / np.maximum(count * _d.FEATURES, 1), np.inf)
+        missing = 1.0 - count / np.float32(len(pos))
+        dist = np.where(good, total / np.maximum(count * _d.FEATURES, 1) + (MISSING_COST * missing) ** 2, np.inf)
         offsets = np.flatnonzero(good)
         if len(offsets) == 0:
             return []
@@ -200,7 +202,8 @@ class Index:
         sq = diff ** 2
         cover = valid.sum(-1)
         dist = np.where(cover >= max(1, MIN_COVER * n_q), sq.sum((-1, -2)) / np.maximum(cover * _d.FEATURES, 1), np.inf)
-        p, s = np.unravel_index(np.argmin(dist), dist.shape)
+        ranked = dist + (MISSING_COST * (1.0 - cover / n_q)) ** 2     # more overlap wins a near tie
+        p, s = np.unravel_index(np.argmin(ranked), dist.shape)
         start30 = int(starts[s]) * _d.WINDOW - int(shift30[p])
         shape = _shape_agreement(phases[p], views[s], valid[p, s]) if centred else 1.0
         return float(np.sqrt(dist[p, s])), start30, int(cover[p, s]), shape
