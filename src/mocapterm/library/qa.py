@@ -150,7 +150,7 @@ def check_motion(motion, body: BodyPoints | None = None) -> Report:
         flags += _outside(_rotation_pops(r32, theta, ok, sub, fps), tpose)
         flags += _translation_pops(trans, finite, motion.translated_joints(), names, fps, stature)
         flags += _teleports(trans, finite, motion.skeleton.parents, names, fps, stature)
-        flags += _frozen_rotations(still, theta, ok, sub, fps)
+        flags += _frozen_rotations(still, ok, sub, fps)
     if body is not None:
         flags += skating(body) + tpose
     return Report(flags)
@@ -260,11 +260,11 @@ def _teleports(trans, finite, parents, names, fps, stature) -> list[Flag]:
 FROZEN_MOVING_SHARE = 0.2      # the joint changes in at least this share of the clip's frames
 
 
-def _frozen_rotations(still, theta, ok, names, fps) -> list[Flag]:
+def _frozen_rotations(still, ok, names, fps) -> list[Flag]:
     if ok is not None:
         still &= ok[1:] & ok[:-1]
     moves_elsewhere = (~still).mean(axis=0) >= FROZEN_MOVING_SHARE           # [Jm]
-    body_moves = theta.mean(axis=1) * fps > MOVING_REST * 4                     # rad/s, mean a joint
+    body_moves = (~still).mean(axis=1) >= 0.5      # most joints change: not a held or padded pose
     mask = still & moves_elsewhere[None, :] & body_moves[:, None]
     min_len = max(5, int(round(FROZEN_MIN_S * fps)))
     return _flags_of("frozen", np.concatenate([mask, np.zeros((1, mask.shape[1]), bool)]), names,
