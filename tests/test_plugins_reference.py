@@ -28,7 +28,7 @@ def sections() -> dict[str, str]:
 
 def test_the_hooks_are_found():
     assert HOOKS == ["register_codecs", "register_commands", "register_formats",
-                     "register_renderers", "register_synthesizers"]
+                     "register_joint_maps", "register_renderers", "register_synthesizers"]
 
 
 @pytest.mark.parametrize("hook", HOOKS)

@@ -48,20 +48,25 @@ CREATE TABLE IF NOT EXISTS clip_text (
 );
 CREATE VIRTUAL TABLE IF NOT EXISTS clips_fts USING fts5(
     name, path, tags, note, joint_names, tokenize='unicode61 remove_diacritics 2');
--- Motion descriptors (library/descriptors.py): int8 windows, NULL data for a clip no joint
--- map describes. `hash` is the content they were computed from: another hash is stale.
+-- What a full read adds (library/insight.py). A descriptors row says a clip was analysed:
+-- `hash` is the start (16 hex digits) of the content hash it was computed from (another
+-- is stale), `data` the int8 windows of library/descriptors.py (NULL when no joint map
+-- names the clip's joints). A qa_flags row exists when the analysis found something: the
+-- kinds (space-separated, for search), the share of missing marker samples, the flags as
+-- zlib-compressed JSON. Both stay small: the catalogue grows by what docs/qa.md says.
 CREATE TABLE IF NOT EXISTS descriptors (
     id INTEGER PRIMARY KEY REFERENCES clips(id) ON DELETE CASCADE,
-    hash TEXT, version INTEGER NOT NULL, joint_map TEXT, stature REAL,
-    frames30 INTEGER, data BLOB
+    hash TEXT, version INTEGER NOT NULL, joint_map TEXT, frames30 INTEGER, data BLOB
 );
--- Capture QA (library/qa.py): the kinds found (space-separated, for search), the share of
--- missing marker samples, and the flags as zlib-compressed JSON.
 CREATE TABLE IF NOT EXISTS qa_flags (
     id INTEGER PRIMARY KEY REFERENCES clips(id) ON DELETE CASCADE,
-    hash TEXT, kinds TEXT NOT NULL DEFAULT '', gaps REAL, flags BLOB
+    kinds TEXT NOT NULL DEFAULT '', gaps REAL, flags BLOB
 );
 """
+
+# A clip's descriptors (and QA) are fresh when computed from its present content (SQL over
+# `clips c` joined with `descriptors d`).
+FRESH = "d.hash = substr(c.hash, 1, 16)"
 
 # What a scan writes for a file (the probe's keys); tags, notes and ratios belong to the user.
 SCANNED_COLUMNS = ("name", "format", "kind", "frames", "fps", "duration", "joints", "markers",
@@ -254,10 +259,12 @@ class Catalog:
     def _record_insight(self, clip_id: int, r: dict) -> None:
         """The descriptor and QA fields of a probe row (library/insight.py makes them)."""
         from .insight import descriptor_values, qa_values
-        self.db.execute("INSERT OR REPLACE INTO descriptors(id, hash, version, joint_map, stature, "
-                        "frames30, data) VALUES (?, ?, ?, ?, ?, ?, ?)", (clip_id, *descriptor_values(r)))
-        self.db.execute("INSERT OR REPLACE INTO qa_flags(id, hash, kinds, gaps, flags) VALUES "
-                        "(?, ?, ?, ?, ?)", (clip_id, *qa_values(r)))
+        self.db.execute("INSERT OR REPLACE INTO descriptors(id, hash, version, joint_map, frames30, "
+                        "data) VALUES (?, ?, ?, ?, ?, ?)", (clip_id, *descriptor_values(r)))
+        self.db.execute("DELETE FROM qa_flags WHERE id = ?", (clip_id,))
+        qa = qa_values(r)
+        if qa is not None:
+            self.db.execute("INSERT INTO qa_flags(id, kinds, gaps, flags) VALUES (?, ?, ?, ?)", (clip_id, *qa))
 
     def descriptor_rows(self):
         """(path, fps, frames, frames30, data) of every clip whose descriptor is fresh (its
@@ -265,26 +272,28 @@ class Catalog:
         from .descriptors import VERSION
         return self.db.execute(
             "SELECT c.path, c.fps, c.frames, d.frames30, d.data FROM clips c JOIN descriptors d "
-            "ON d.id = c.id WHERE c.deleted_at IS NULL AND d.hash = c.hash AND d.version = ? "
+            f"ON d.id = c.id WHERE c.deleted_at IS NULL AND {FRESH} AND d.version = ? "
             "AND d.data IS NOT NULL ORDER BY c.path", (VERSION,))
 
     def without_insight(self) -> list[str]:
         """Paths of readable clips (not deleted, no error) with no fresh descriptor or QA."""
         from .descriptors import VERSION
         rows = self.db.execute(
-            "SELECT c.path FROM clips c LEFT JOIN descriptors d ON d.id = c.id LEFT JOIN qa_flags q "
-            "ON q.id = c.id WHERE c.deleted_at IS NULL AND c.error IS NULL AND (d.id IS NULL OR "
-            "d.hash IS NOT c.hash OR d.version != ? OR q.id IS NULL OR q.hash IS NOT c.hash) "
+            "SELECT c.path FROM clips c LEFT JOIN descriptors d ON d.id = c.id WHERE c.deleted_at "
+            f"IS NULL AND c.error IS NULL AND (d.id IS NULL OR NOT {FRESH} OR d.version != ?) "
             "ORDER BY c.path", (VERSION,))
         return [p for (p,) in rows]
 
     def qa_of(self, clip_id: int) -> dict | None:
         """The QA of a clip ({"kinds", "gaps", "flags"}), None if it has none or it is stale."""
-        row = self.db.execute("SELECT q.kinds, q.gaps, q.flags FROM qa_flags q JOIN clips c ON "
-                              "c.id = q.id WHERE q.id = ? AND q.hash IS c.hash", (clip_id,)).fetchone()
-        if row is None:
+        fresh = self.db.execute(f"SELECT 1 FROM clips c JOIN descriptors d ON d.id = c.id WHERE "
+                                f"c.id = ? AND {FRESH}", (clip_id,)).fetchone()
+        if fresh is None:
             return None
+        row = self.db.execute("SELECT kinds, gaps, flags FROM qa_flags WHERE id = ?", (clip_id,)).fetchone()
         from .insight import unpack_flags
+        if row is None:
+            return {"kinds": [], "gaps": None, "flags": []}
         return {"kinds": row[0].split(), "gaps": row[1], "flags": unpack_flags(row[2])}
 
     def _inherit(self, clip_id: int, digest: str) -> None:

@@ -1,6 +1,6 @@
 """Motion descriptors: what a clip's motion looks like, comparable across skeletons.
 
-A clip becomes a short sequence of 0.5 s windows at a common rate, each window twelve
+A clip becomes a short sequence of 0.5 s windows at a common rate, each window ten
 numbers, skeleton-agnostic and facing-invariant:
 
 1. the body's canonical points (root, head, hands, feet, elbows, knees, shoulders, hips; see
@@ -8,13 +8,13 @@ numbers, skeleton-agnostic and facing-invariant:
 2. each frame is turned into the root's heading (the hip and shoulder lines give the
    sideways axis, the up axis stays); limbs are measured from where they join the body
    and in their own lengths, so units, body size and proportions drop out;
-3. a frame's twelve features: each hand's height, forward and sideways offset from its
-   shoulder (in arm lengths), each foot's height and forward offset from its hip (in leg
-   lengths), the head's forward lean from the root (in trunk lengths), and the root's
-   horizontal speed (the distance it covers in 0.5 s, in leg lengths);
+3. a frame's ten features: each hand's height and forward offset from its shoulder and
+   how far apart sideways the hands are (in arm lengths), each foot's height and forward
+   offset from its hip (in leg lengths), and the root's horizontal speed (the distance it
+   covers in 0.5 s, in leg lengths); the limbs' velocities are in the sequence of windows;
 4. a window is the mean of 15 frames (0.5 s), windows follow each other every 0.5 s, and
-   each number is stored as an int8 in hundredths (of a limb length): 12 bytes a window,
-   24 bytes a second of motion (86 KB an hour).
+   each number is stored as an int8 in hundredths (of a limb length): 10 bytes a window,
+   20 bytes a second of motion (72 KB an hour).
 
 The query side of a search computes the windows at all 15 phases (starting at frame 0, 1,
 ..., 14 of the 30 Hz copy) so a match is placed to the frame, not to the window.
@@ -31,11 +31,11 @@ from .jointmap import CANONICAL, best_map
 
 RATE = 30.0              # Hz: every clip is resampled to this rate first
 WINDOW = 15              # frames at RATE: 0.5 s a window
-FEATURES = 12
+FEATURES = 10
 SCALE = 100.0            # int8 steps a stature
 VERSION = 1              # bumped when descriptors change meaning: old ones are recomputed
-FEATURE_NAMES = ("lhand_up", "rhand_up", "lhand_fwd", "rhand_fwd", "lhand_side", "rhand_side",
-                 "lfoot_up", "rfoot_up", "lfoot_fwd", "rfoot_fwd", "head_fwd", "root_speed")
+FEATURE_NAMES = ("lhand_up", "rhand_up", "lhand_fwd", "rhand_fwd", "hands_apart",
+                 "lfoot_up", "rfoot_up", "lfoot_fwd", "rfoot_fwd", "root_speed")
 _P = {name: i for i, name in enumerate(CANONICAL)}
 
 
@@ -74,8 +74,7 @@ class Descriptor:
     def to_row(self) -> dict:
         """JSON-ready fields of a probe row (the array as base64 of its int8 bytes)."""
         return {"descriptor": base64.b64encode(self.windows.astype(np.int8).tobytes()).decode("ascii"),
-                "descriptor_frames30": int(self.frames30), "descriptor_stature": float(self.stature),
-                "descriptor_map": self.joint_map}
+                "descriptor_frames30": int(self.frames30), "descriptor_map": self.joint_map}
 
 
 def decode_windows(blob: bytes) -> np.ndarray:
@@ -200,12 +199,13 @@ def _stature(pos: np.ndarray, up: int) -> float:
 # --- features -------------------------------------------------------------------------------
 
 def frame_features(body: BodyPoints) -> np.ndarray:
-    """[F30, FEATURES] float32: the twelve numbers of every 30 Hz frame.
+    """[F30, FEATURES] float32: the ten numbers of every 30 Hz frame.
 
     Each hand is measured from its shoulder in arm lengths and each foot from its hip in
     leg lengths, so skeletons that place joints differently (a long or short pelvis, a
-    high or low neck) still agree; the head's lean is in trunk lengths, the root's speed
-    in leg lengths."""
+    high or low neck, a spine of three joints or five) still agree; the root's speed is in
+    leg lengths. (The head's lean was tried: it is where skeletons disagree most, the
+    same take on two of them as far apart there as two different takes.)"""
     pos = body.positions
     up = body.up
     h1, h2 = (up + 1) % 3, (up + 2) % 3
@@ -215,7 +215,7 @@ def frame_features(body: BodyPoints) -> np.ndarray:
     norm = np.linalg.norm(lat, axis=-1, keepdims=True)
     lat = np.where(norm > 1e-9, lat / np.maximum(norm, 1e-12), (1.0, 0.0))
     fwd = np.stack([lat[:, 1], -lat[:, 0]], axis=-1)          # lateral x up
-    arm, leg, trunk = limb_lengths(body)
+    arm, leg = limb_lengths(body)
 
     def local(name, origin, length):
         r = (g(name) - g(origin)) / length
@@ -224,15 +224,14 @@ def frame_features(body: BodyPoints) -> np.ndarray:
 
     lh, rh = local("lhand", "lshoulder", arm), local("rhand", "rshoulder", arm)
     lf, rf = local("lfoot", "lhip", leg), local("rfoot", "rhip", leg)
-    hd = local("head", "root", trunk)
     speed = _root_speed(g("root"), h1, h2) / leg
-    f = np.stack([lh[2], rh[2], lh[0], rh[0], lh[1], rh[1], lf[2], rf[2], lf[0], rf[0], hd[0], speed], axis=-1)
+    f = np.stack([lh[2], rh[2], lh[0], rh[0], 0.5 * (lh[1] - rh[1]), lf[2], rf[2], lf[0], rf[0], speed], axis=-1)
     return _fill_gaps(f).astype(np.float32)
 
 
-def limb_lengths(body: BodyPoints) -> tuple[float, float, float]:
-    """Arm (shoulder-elbow-hand), leg (hip-knee-foot) and trunk (root-head) lengths, the
-    median over frames of both sides; a part a clip lacks is estimated from the stature."""
+def limb_lengths(body: BodyPoints) -> tuple[float, float]:
+    """Arm (shoulder-elbow-hand) and leg (hip-knee-foot) lengths, the median over frames
+    of both sides; a limb a clip lacks is estimated from the stature."""
     pos = body.positions
     g = lambda name: pos[:, _P[name]]   # noqa: E731
     dist = lambda a, b: np.linalg.norm(g(a) - g(b), axis=-1)   # noqa: E731
@@ -241,9 +240,8 @@ def limb_lengths(body: BodyPoints) -> tuple[float, float, float]:
                                   + dist("rshoulder", "relbow") + dist("relbow", "rhand")))
         leg = np.nanmedian(0.5 * (dist("lhip", "lknee") + dist("lknee", "lfoot")
                                   + dist("rhip", "rknee") + dist("rknee", "rfoot")))
-        trunk = np.nanmedian(dist("root", "head"))
     fix = lambda v, share: float(v) if np.isfinite(v) and v > 1e-6 * body.stature else share * body.stature  # noqa: E731
-    return fix(arm, 0.33), fix(leg, 0.5), fix(trunk, 0.35)
+    return fix(arm, 0.33), fix(leg, 0.5)
 
 
 def _root_speed(root: np.ndarray, h1: int, h2: int) -> np.ndarray:
@@ -265,7 +263,7 @@ def _fill_gaps(f: np.ndarray) -> np.ndarray:
         return f
     f = f.copy()
     x = np.arange(len(f))
-    for k in np.flatnonzero(bad.any(axis=0)):      # a loop over the twelve columns
+    for k in np.flatnonzero(bad.any(axis=0)):      # a loop over the feature columns
         good = ~bad[:, k]
         f[:, k] = np.interp(x, x[good], f[good, k]) if good.any() else 0.0
     return f

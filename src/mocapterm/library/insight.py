@@ -32,20 +32,34 @@ def analyse(data, maps=None) -> dict:
 
 
 def descriptor_values(r: dict) -> tuple:
-    """(hash, version, joint_map, stature, frames30, data) of a probe row."""
+    """(hash prefix, version, joint_map, frames30, data) of a probe row."""
     blob = base64.b64decode(r["descriptor"]) if r.get("descriptor") else None
-    return (r.get("hash"), _d.VERSION, r.get("descriptor_map"), r.get("descriptor_stature"),
-            r.get("descriptor_frames30"), blob)
+    return ((r.get("hash") or "")[:16], _d.VERSION, r.get("descriptor_map"), r.get("descriptor_frames30"), blob)
 
 
-def qa_values(r: dict) -> tuple:
-    """(hash, kinds, gaps, flags) of a probe row; flags zlib-compressed."""
-    return (r.get("hash"), r.get("qa_kinds", ""), r.get("qa_gaps"),
-            zlib.compress(r.get("qa", "[]").encode(), 6))
+def qa_values(r: dict) -> tuple | None:
+    """(kinds, gaps, flags) of a probe row, the flags packed (``pack_flags``); None when
+    there is nothing to keep (no flags, not a marker clip)."""
+    flags = json.loads(r.get("qa", "[]"))
+    if not flags and r.get("qa_gaps") is None:
+        return None
+    return (r.get("qa_kinds", ""), r.get("qa_gaps"), pack_flags(flags) if flags else None)
+
+
+def pack_flags(flags: list[dict]) -> bytes:
+    """The flags (``qa --json`` objects) as zlib-compressed JSON rows [kind, target, "j" or
+    "m", start, end, detail]: the keys once, not once a flag."""
+    rows = [[f["kind"], f.get("joint", f.get("marker")), "m" if "marker" in f else "j",
+             f["start"], f["end"], f["detail"]] for f in flags]
+    return zlib.compress(json.dumps(rows, separators=(",", ":")).encode(), 9)
 
 
 def unpack_flags(blob: bytes | None) -> list[dict]:
-    return json.loads(zlib.decompress(blob)) if blob else []
+    """``pack_flags`` undone."""
+    if not blob:
+        return []
+    return [{"kind": k, ("marker" if on == "m" else "joint"): t, "start": a, "end": b, "detail": d}
+            for k, t, on, a, b, d in json.loads(zlib.decompress(blob))]
 
 
 def fill_missing(cat, progress=None) -> int:

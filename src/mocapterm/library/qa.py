@@ -103,18 +103,29 @@ def dilate(mask: np.ndarray, k: int) -> np.ndarray:
     return (c[hi] - c[lo]) > 0
 
 
+def merged_runs(mask: np.ndarray, gap: int) -> tuple[np.ndarray, np.ndarray]:
+    """``runs`` with runs less than ``gap`` frames apart joined into one."""
+    starts, ends = runs(mask)
+    if gap <= 0 or len(starts) < 2:
+        return starts, ends
+    new = np.concatenate([[True], starts[1:] - ends[:-1] >= gap])
+    last = np.concatenate([new[1:], [True]])
+    return starts[new], ends[last]
+
+
 def _flags_of(kind: str, mask: np.ndarray, names: list[str], on: str, value: np.ndarray | None = None,
-              min_len: int = 1, unit: str = "") -> list[Flag]:
-    """Flags for the runs of a [F, J] mask (one a run of each column), worst value kept."""
+              min_len: int = 1, unit: str = "", merge: int = 0) -> list[Flag]:
+    """Flags for the runs of a [F, J] mask (one a run of each column, runs closer than
+    ``merge`` frames joined), the worst value kept."""
     out = []
     cols = np.flatnonzero(mask.any(axis=0))
     for j in cols:                                  # a loop over flagged joints, not frames
-        starts, ends = runs(mask[:, j])
+        starts, ends = merged_runs(mask[:, j], merge)
         keep = (ends - starts) >= min_len
         for s, e in zip(starts[keep], ends[keep]):
             detail = {}
             if value is not None:
-                detail["peak" + unit] = round(float(np.nanmax(value[s:e, j])), 3)
+                detail["peak" + unit] = float(f"{float(np.nanmax(value[s:e, j])):.3g}")
             out.append(Flag(kind, names[j] if names else None, int(s), int(e), detail, on))
             if len(out) >= MAX_FLAGS_PER_KIND:
                 return out
@@ -219,7 +230,7 @@ def _rotation_pops(r, theta, ok, names, fps) -> list[Flag]:
         for k in range(length):                              # the frames of the pop
             mask[tt[hit] + 1 + k, jj[hit]] = True
             value[tt[hit] + 1 + k, jj[hit]] = np.degrees(dev[hit])
-    return _flags_of("pop", mask, names, "joint", value, unit="_deg")
+    return _flags_of("pop", mask, names, "joint", value, unit="_deg", merge=_merge(fps))
 
 
 def _translation_pops(trans, finite, moving, names, fps, stature) -> list[Flag]:
@@ -235,7 +246,14 @@ def _translation_pops(trans, finite, moving, names, fps, stature) -> list[Flag]:
         pop &= fin[:-2] & fin[1:-1] & fin[2:]
     pop = pop | (dilate(pop, 1) & (dev > 0.5 * POP_MIN_DISTANCE))
     sub = [n for n, m in zip(names, moving) if m]
-    return _flags_of("pop", _pad(pop, 1), sub, "joint", _pad(dev, 1), unit="_statures")
+    return _flags_of("pop", _pad(pop, 1), sub, "joint", _pad(dev, 1), unit="_statures", merge=_merge(fps))
+
+
+POP_MERGE_S = 0.1              # pops of one joint closer than this are one glitchy stretch
+
+
+def _merge(fps: float) -> int:
+    return int(round(POP_MERGE_S * fps))
 
 
 def _pad(a: np.ndarray, k: int) -> np.ndarray:
@@ -357,7 +375,8 @@ def check_markers(markers, body: BodyPoints | None = None) -> Report:
         both = ok[:-2] & ok[1:-1] & ok[2:]
         pop = both & (accel > POP_LINEAR_ACCEL) & (dev > POP_MIN_DISTANCE)
         pop = pop | (dilate(pop, 1) & both & (dev > 0.5 * POP_MIN_DISTANCE))
-        flags += _flags_of("pop", _pad(pop, 1), names, "marker", _pad(dev, 1), unit="_statures")
+        flags += _flags_of("pop", _pad(pop, 1), names, "marker", _pad(dev, 1), unit="_statures",
+                           merge=_merge(fps))
         flags += _frozen_markers(q, ok, names, fps)
     if body is not None:
         flags += [_as_marker(f) for f in skating(body)] + tposes(body)

@@ -39,6 +39,9 @@ SORTS = {"name": "c.name", "path": "c.path", "format": "c.format", "kind": "c.ki
          "duration": "c.duration", "fps": "c.fps", "frames": "c.frames", "joints": "c.joints",
          "markers": "c.markers", "size": "c.size", "ratio": "c.ratio", "tags": "c.tags",
          "mtime": "c.mtime_ns", "scanned": "c.scanned_at"}
+# The QA of clip c, when it is not stale (catalog.FRESH).
+_FRESH_QA = ("SELECT 1 FROM qa_flags q JOIN descriptors d ON d.id = q.id WHERE q.id = c.id "
+             "AND d.hash = substr(c.hash, 1, 16)")
 QA_KINDS = ("nan", "frozen", "pop", "teleport", "skate", "tpose", "gap")   # library/qa.py KINDS
 KEYS = sorted({*NUMERIC, *EXACT, *PREFIX, *SUBSTRING, "tag", "joint", "has", "deleted", "sort",
                "qa", "gaps"})
@@ -217,14 +220,12 @@ class _Compiler:
         if not kinds or bad:
             raise self._error(t, f"a QA kind: {', '.join(QA_KINDS)} or any (a,b for either)")
         if "any" in kinds:
-            return self._add(t, "EXISTS (SELECT 1 FROM qa_flags q WHERE q.id = c.id AND q.hash IS c.hash "
-                                "AND q.kinds != '')")
+            return self._add(t, f"EXISTS ({_FRESH_QA} AND q.kinds != '')")
         cond = " OR ".join(["(' ' || q.kinds || ' ') LIKE ?"] * len(kinds))
-        return self._add(t, f"EXISTS (SELECT 1 FROM qa_flags q WHERE q.id = c.id AND q.hash IS c.hash "
-                            f"AND ({cond}))", *[f"% {k} %" for k in kinds])
+        return self._add(t, f"EXISTS ({_FRESH_QA} AND ({cond}))", *[f"% {k} %" for k in kinds])
 
     def _gaps(self, t: Term):
-        column = "(SELECT q.gaps FROM qa_flags q WHERE q.id = c.id AND q.hash IS c.hash)"
+        column = f"({_FRESH_QA.replace('SELECT 1', 'SELECT q.gaps')})"
         value = t.value.strip()
         share = lambda text: self._number(t, text.rstrip("%"), {"": 1}) / (100.0 if text.strip().endswith("%") else 1.0)  # noqa: E731
         if ".." in value:

@@ -12,10 +12,10 @@ is the query clip's windows at all 15 phases (``descriptors.all_phases``).
 2. **Refine**: all the query's windows, at every phase, at the coarse offset and the
    windows around it: the best (phase, offset) places the match to the 30 Hz frame.
 
-The distance is the root mean square difference of the twelve features over the windows
-that overlap, in hundredths of the stature (int8 steps); the score is ``1 / (1 + d /
+The distance is the root mean square difference of the ten features over the windows
+that overlap, in hundredths of a limb length (int8 steps); the score is ``1 / (1 + d /
 SCORE_SCALE)``: 1 for the same motion, 0.5 at ``SCORE_SCALE``. Brute force is enough:
-10,000 clips of a minute are 1.2 million windows, one 12 x 16 matrix product (see
+10,000 clips of a minute are 1.2 million windows, one 10 x 16 matrix product (see
 docs/benchmarks.md); an approximate nearest-neighbour index would add a dependency and
 lose the frame-exact placement.
 """
@@ -35,7 +35,7 @@ REFINE = 24               # clips the refinement looks at
 REFINE_REACH = 2          # windows either side of a coarse offset
 CANDIDATES = 3            # coarse offsets (local minima) refined for each clip
 MISSING_COST = 10.0       # int8 steps a query pays for the share of it that overhangs the clip
-SCORE_SCALE = 6.0         # int8 steps (6% of the stature) where the score is 0.5
+SCORE_SCALE = 6.0         # int8 steps (6% of a limb length) where the score is 0.5
 DUPLICATE_DISTANCE = 9.0  # at most this distance once each feature's constant offset is taken out ...
 DUPLICATE_SHAPE = 0.85    # ... the features moving alike (see _shape_agreement) ...
 DUPLICATE_COVER = 0.6     # ... over at least this share of the shorter clip ...
