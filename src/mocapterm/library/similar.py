@@ -29,9 +29,11 @@ import numpy as np
 from . import descriptors as _d
 
 PAD = 16                  # empty windows between clips (8 s of overhang)
-COARSE_WINDOWS = 16       # query windows the coarse pass uses
+COARSE_WINDOWS = 16       # query windows the coarse pass uses (half as many in a large index)
 MIN_COVER = 0.5           # share of the query a match must overlap
-REFINE = 24               # clips the refinement looks at
+REFINE = 16               # clips the refinement looks at
+COARSE_STRIDE = 2         # offsets the coarse pass tries in a large index: every other window
+SMALL_INDEX = 1 << 18     # windows (36 h of motion): below this, every offset is tried
 REFINE_REACH = 2          # windows either side of a coarse offset
 CANDIDATES = 3            # coarse offsets (local minima) refined for each clip
 MISSING_COST = 10.0       # int8 steps a query pays for the share of it that overhangs the clip
@@ -114,6 +116,18 @@ class Index:
             self.windows[o:o + len(w)] = w
             self.owner[o:o + len(w)] = c
         self.norms = np.einsum("ij,ij->i", self.windows, self.windows)
+        self.real = (self.owner >= 0).astype(np.float32)
+        # segment[o]: the clip whose offsets o belongs to (its leading pad and its windows);
+        # last_owner[o]: the clip of the last real window at or before o.
+        starts = np.zeros(total, np.int32)
+        if len(parts):
+            starts[self.offsets - PAD] = 1
+        self.segment = np.maximum(np.cumsum(starts) - 1, 0).astype(np.int32)
+        self.last_owner = np.maximum.accumulate(self.owner) if total else self.owner
+        self.stride = COARSE_STRIDE if total > SMALL_INDEX else 1
+        self.coarse_windows = np.ascontiguousarray(self.windows[::self.stride])
+        self.coarse_norms = np.ascontiguousarray(self.norms[::self.stride])
+        self.coarse_real = np.ascontiguousarray(self.real[::self.stride])
 
     def __len__(self) -> int:
         return len(self.paths)
@@ -131,52 +145,68 @@ class Index:
     def coarse(self, query: np.ndarray, exclude: int | None = None) -> list[tuple[int, list[int]]]:
         """The best ``REFINE`` clips for ``query`` [W, FEATURES] (int8 steps), best first,
         each with up to ``CANDIDATES`` window offsets of the query's first window (the
-        lowest local minima: a walk matches a cycle away too); ``exclude`` leaves one out."""
+        lowest local minima: a walk matches a cycle away too); ``exclude`` leaves one out.
+
+        Offsets go by ``COARSE_STRIDE`` windows in a large index (the refinement looks
+        either side; a small index tries every one, so short walk cycles are not skipped). Clip
+        c's offsets are the array positions from PAD before its first window to its last
+        window, so the clips' ranges tile the array and one ``minimum.reduceat`` gives each
+        clip's best; an offset whose last sampled window lies in the next clip is out."""
         n_q = len(query)
         if n_q == 0 or len(self) == 0:
             return []
-        pos = np.unique(np.linspace(0, n_q - 1, min(COARSE_WINDOWS, n_q)).round().astype(np.int64))
+        step = self.stride
+        # Sampled query windows a multiple of the stride apart: every offset tried then meets
+        # only the windows of ``coarse_windows`` (every stride-th one, kept contiguous).
+        sampled = COARSE_WINDOWS if step == 1 else COARSE_WINDOWS // 2
+        pos = np.unique((np.linspace(0, n_q - 1, min(sampled, n_q)) // step).astype(np.int64)) * step
         q = query[pos].astype(np.float32)
         n = len(self.windows) - int(pos[-1])
         if n <= 0:
             return []
-        dots = self.windows @ q.T                                   # [N, S]
-        total = np.zeros(n, np.float32)
-        count = np.zeros(n, np.int32)
-        hi = np.full(n, -1, np.int32)
-        lo = np.full(n, np.iinfo(np.int32).max, np.int32)
+        n_c = len(range(0, n, step))
+        dots = q @ self.coarse_windows.T                            # [S, N / stride]
         q2 = np.einsum("ij,ij->i", q, q)
-        for i, p in enumerate(pos):                                  # a loop over <= 16 windows
-            own = self.owner[p:p + n]
-            real = own >= 0
-            total += np.where(real, self.norms[p:p + n] - 2.0 * dots[p:p + n, i] + q2[i], 0.0)
-            count += real
-            hi = np.maximum(hi, own)
-            lo = np.minimum(lo, np.where(real, own, lo))
-        good = (hi == lo) & (count >= max(1, int(np.ceil(MIN_COVER * len(pos)))))
+        total = np.zeros(n_c, np.float32)
+        count = np.zeros(n_c, np.float32)
+        term = np.empty(n_c, np.float32)
+        for i, p in enumerate(pos // step):                         # a loop over <= 16 windows
+            sl = slice(p, p + n_c)
+            np.multiply(dots[i, sl], -2.0, out=term)
+            term += self.coarse_norms[sl]
+            total += term
+            np.multiply(self.coarse_real[sl], q2[i], out=term)
+            total += term
+            count += self.coarse_real[sl]
+        at = np.arange(0, n, step)
+        segment = self.segment[0:n:step]                            # views, not gathers
+        good = self.last_owner[pos[-1]:pos[-1] + n:step] == segment
+        good &= count >= np.float32(MIN_COVER * len(pos))
         if exclude is not None:
-            good &= hi != exclude
-        missing = 1.0 - count / np.float32(len(pos))
-        dist = np.where(good, total / np.maximum(count * _d.FEATURES, 1) + (MISSING_COST * missing) ** 2, np.inf)
-        offsets = np.flatnonzero(good)
-        if len(offsets) == 0:
-            return []
-        clip = hi[offsets]
-        order = np.lexsort((dist[offsets], clip))
-        first = order[np.concatenate([[True], clip[order][1:] != clip[order][:-1]])]
-        best = first[np.argsort(dist[offsets][first])][:REFINE]
-        return [(int(clip[b]), self._minima(dist, int(clip[b]))) for b in best]
+            good &= segment != exclude
+        missing = np.float32(MISSING_COST) * (1.0 - count / np.float32(len(pos)))
+        count *= np.float32(_d.FEATURES)
+        np.maximum(count, 1.0, out=count)
+        total /= count
+        total += missing * missing
+        dist = np.where(good, total, np.float32(np.inf))
+        firsts = np.searchsorted(at, self.offsets - PAD)
+        firsts = np.minimum(firsts, len(at) - 1)
+        per_clip = np.minimum.reduceat(dist, firsts)
+        per_clip[np.diff(np.concatenate([firsts, [len(at)]])) <= 0] = np.inf
+        best = np.argsort(per_clip)[:REFINE]
+        best = best[np.isfinite(per_clip[best])]
+        return [(int(c), self._minima(dist, at, int(c))) for c in best]
 
-    def _minima(self, dist: np.ndarray, c: int) -> list[int]:
-        """Clip c's lowest local minima of the coarse distance (offsets into the clip)."""
-        lo = max(0, int(self.offsets[c]) - PAD)
-        hi = min(len(dist), int(self.offsets[c] + self.lengths[c]))
+    def _minima(self, dist: np.ndarray, at: np.ndarray, c: int) -> list[int]:
+        """Clip c's lowest local minima of the coarse distance (window offsets into the clip)."""
+        lo, hi = np.searchsorted(at, [self.offsets[c] - PAD, self.offsets[c] + self.lengths[c]])
         d = dist[lo:hi]
         left = np.concatenate([[np.inf], d[:-1]])
         right = np.concatenate([d[1:], [np.inf]])
         minima = np.flatnonzero((d <= left) & (d <= right) & np.isfinite(d))
         best = minima[np.argsort(d[minima])][:CANDIDATES]
-        return [int(lo + m - self.offsets[c]) for m in best]
+        return [int(at[lo + m] - self.offsets[c]) for m in best]
 
     # --- refinement -------------------------------------------------------------------------
 
