@@ -131,6 +131,43 @@ def bench_scan(repeat: int) -> list[dict]:
              "ratio": f"+{(full / base - 1) * 100:.0f}%", "note": f"metadata-only scan {metadata:.2f} s"}]
 
 
+def bench_scan_archive(copies: int, repeat: int) -> list[dict]:
+    """`scan --validate` of the corpus copied ``copies`` times (hard links), end to end in
+    one process (walk, hash, read, analyse, record), with and without the analysis."""
+    from mocapterm.library import scan
+    files = corpus_files()
+    real_insight = probe_module._insight
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp) / "archive"
+        for k in range(copies):
+            for f in files:
+                dest = root / f"copy{k}" / f.relative_to(CORPUS)
+                dest.parent.mkdir(parents=True, exist_ok=True)
+                try:
+                    dest.hardlink_to(f)
+                except OSError:
+                    shutil.copyfile(f, dest)
+
+        def run(with_insight: bool) -> float:
+            shutil.rmtree(root / ".mocapterm", ignore_errors=True)
+            probe_module._insight = real_insight if with_insight else (lambda data: {})
+            try:
+                t = time.process_time()
+                scan(root, validate=True, workers=1)
+                return time.process_time() - t
+            finally:
+                probe_module._insight = real_insight
+
+        times = {True: [], False: []}
+        for _ in range(repeat):                     # interleaved: the machine's load hits both
+            for flag in (False, True):
+                times[flag].append(run(flag))
+    base, full = min(times[False]), min(times[True])
+    return [{"what": f"scan --validate end to end, {copies * len(files)} files (CPU time, one process)",
+             "mocapterm": f"{full:.2f} s with descriptors and QA", "baseline": f"{base:.2f} s without",
+             "ratio": f"+{(full / base - 1) * 100:.0f}%", "note": "walk, hash, read, record"}]
+
+
 def _timed(fn) -> float:
     t = time.process_time()
     fn()
@@ -165,8 +202,10 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--clips", type=int, default=10000)
     ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--copies", type=int, default=4, help="corpus copies the end-to-end scan reads")
     args = ap.parse_args(argv)
-    rows = bench_similar(args.clips, args.repeat) + bench_scan(max(1, args.repeat // 2)) + bench_bytes()
+    rows = (bench_similar(args.clips, args.repeat) + bench_scan(args.repeat)
+            + bench_scan_archive(args.copies, max(1, args.repeat // 2)) + bench_bytes())
     print(f"# insight benchmark ({machine()})\n")
     print(table(rows, ["what", "mocapterm", "baseline", "ratio", "note"]))
     return 0

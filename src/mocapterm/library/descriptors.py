@@ -130,9 +130,10 @@ def _skeleton_points(motion, found: dict[str, list[int]]) -> np.ndarray:
 def _fk(motion, sub, parents, frames) -> np.ndarray:
     """World positions [F, len(sub), 3] of the joints ``sub`` (a closed sub-tree) at ``frames``."""
     from ..core.kinematics import forward_arrays
-    at = (frames, sub) if isinstance(frames, slice) else np.ix_(frames, sub)
-    scales = None if motion.scales is None else motion.scales[at]
-    rot, trans = motion.rotations[at], motion.translations[at]
+    pick = (lambda a: a[frames][:, sub]) if isinstance(frames, slice) else \
+        (lambda a: np.take(np.take(a, frames, axis=0), sub, axis=1))   # frames first: the cheaper gather
+    scales = None if motion.scales is None else pick(motion.scales)
+    rot, trans = pick(motion.rotations), pick(motion.translations)
     if not (np.isfinite(rot.sum()) and np.isfinite(trans.sum())):
         rot, trans = np.nan_to_num(rot), np.nan_to_num(trans)
         rot[~np.any(rot, axis=-1)] = (1.0, 0.0, 0.0, 0.0)   # a non-finite frame: identity, QA says so
@@ -182,18 +183,26 @@ def body_points(data, maps) -> BodyPoints | None:
     return BodyPoints(pos, up, stature, float(data.fps), map_name)
 
 
+MEDIAN_STEP = 4                # lengths are medians over every 4th frame at 30 Hz (7.5 a second)
+
+
+def _median(values: np.ndarray) -> float:
+    """Median of the finite values (NaN when there are none)."""
+    v = values[np.isfinite(values)]
+    return float(np.median(v)) if len(v) else float("nan")
+
+
 def _stature(pos: np.ndarray, up: int) -> float:
     """Median over frames of root-to-head plus the mean leg (hip-knee-foot) length; the
     head's height above the lower foot where the legs are not all there."""
+    pos = pos[::MEDIAN_STEP]
     g = lambda name: pos[:, _P[name]]   # noqa: E731
     dist = lambda a, b: np.linalg.norm(g(a) - g(b), axis=-1)   # noqa: E731
     legs = 0.5 * (dist("lhip", "lknee") + dist("lknee", "lfoot") + dist("rhip", "rknee") + dist("rknee", "rfoot"))
-    trunk = dist("root", "head")
-    with _quiet():
-        total = np.nanmedian(trunk + legs)
-        if not np.isfinite(total):
-            total = np.nanmedian(g("head")[:, up] - np.fmin(g("lfoot")[:, up], g("rfoot")[:, up]))
-    return float(total)
+    total = _median(dist("root", "head") + legs)
+    if not np.isfinite(total):
+        total = _median(g("head")[:, up] - np.fmin(g("lfoot")[:, up], g("rfoot")[:, up]))
+    return total
 
 
 # --- features -------------------------------------------------------------------------------
@@ -232,14 +241,13 @@ def frame_features(body: BodyPoints) -> np.ndarray:
 def limb_lengths(body: BodyPoints) -> tuple[float, float]:
     """Arm (shoulder-elbow-hand) and leg (hip-knee-foot) lengths, the median over frames
     of both sides; a limb a clip lacks is estimated from the stature."""
-    pos = body.positions
+    pos = body.positions[::MEDIAN_STEP]
     g = lambda name: pos[:, _P[name]]   # noqa: E731
     dist = lambda a, b: np.linalg.norm(g(a) - g(b), axis=-1)   # noqa: E731
-    with _quiet():
-        arm = np.nanmedian(0.5 * (dist("lshoulder", "lelbow") + dist("lelbow", "lhand")
-                                  + dist("rshoulder", "relbow") + dist("relbow", "rhand")))
-        leg = np.nanmedian(0.5 * (dist("lhip", "lknee") + dist("lknee", "lfoot")
-                                  + dist("rhip", "rknee") + dist("rknee", "rfoot")))
+    arm = _median(0.5 * (dist("lshoulder", "lelbow") + dist("lelbow", "lhand")
+                         + dist("rshoulder", "relbow") + dist("relbow", "rhand")))
+    leg = _median(0.5 * (dist("lhip", "lknee") + dist("lknee", "lfoot")
+                         + dist("rhip", "rknee") + dist("rknee", "rfoot")))
     fix = lambda v, share: float(v) if np.isfinite(v) and v > 1e-6 * body.stature else share * body.stature  # noqa: E731
     return fix(arm, 0.33), fix(leg, 0.5)
 

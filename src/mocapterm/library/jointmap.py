@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass, field
+from functools import cached_property
 
 CANONICAL = ("root", "head", "lshoulder", "rshoulder", "lelbow", "relbow", "lhand", "rhand",
              "lhip", "rhip", "lknee", "rknee", "lfoot", "rfoot")
@@ -46,15 +47,30 @@ class JointMap:
     def resolve(self, names: list[str]) -> dict[str, list[int]]:
         """canonical point -> indices into ``names`` (one for a skeleton, all present for
         markers); points the clip lacks are left out."""
-        index: dict[str, int] = {}
-        for i, n in enumerate(names):
-            index.setdefault(normalise(n), i)
+        return self.resolve_index(name_index(names))
+
+    @cached_property
+    def _normalised(self) -> dict[str, tuple[str, ...]]:
+        return {point: tuple(map(normalise, names)) for point, names in self.points.items()}
+
+    def resolve_index(self, index: dict[str, int], kind: str | None = None) -> dict[str, list[int]]:
+        """``resolve`` for names already normalised (``name_index``); ``kind`` is what the
+        clip is (markers average all present names, a skeleton takes the first)."""
+        every = (kind or self.kind) == "markers"
         out = {}
-        for point, candidates in self.points.items():
-            found = [index[c] for c in map(normalise, candidates) if c in index]
+        for point, candidates in self._normalised.items():
+            found = [index[c] for c in candidates if c in index]
             if found:
-                out[point] = found if self.kind == "markers" else found[:1]
+                out[point] = found if every else found[:1]
         return out
+
+
+def name_index(names: list[str]) -> dict[str, int]:
+    """normalised name -> the first index it has in ``names``."""
+    index: dict[str, int] = {}
+    for i, n in enumerate(names):
+        index.setdefault(normalise(n), i)
+    return index
 
 
 def problem(obj) -> str | None:
@@ -81,10 +97,11 @@ def best_map(maps, names: list[str], kind: str) -> tuple[str, dict[str, list[int
     skeleton maps only; markers by marker maps, or by a skeleton map when the markers are
     joint positions (a skeleton exported as a TRC keeps its joint names)."""
     best = None
+    index = name_index(names)
     for m in maps:
         if m.kind != kind and not (kind == "markers" and m.kind == "skeleton"):
             continue
-        found = m.resolve(names)
+        found = m.resolve_index(index) if hasattr(m, "resolve_index") else m.resolve(names)
         if best is None or len(found) > len(best[1]):
             best = (m.name, found)
     if best is None or len(best[1]) < MIN_FOUND or not all(p in best[1] for p in REQUIRED):

@@ -103,32 +103,37 @@ def dilate(mask: np.ndarray, k: int) -> np.ndarray:
     return (c[hi] - c[lo]) > 0
 
 
-def merged_runs(mask: np.ndarray, gap: int) -> tuple[np.ndarray, np.ndarray]:
-    """``runs`` with runs less than ``gap`` frames apart joined into one."""
-    starts, ends = runs(mask)
-    if gap <= 0 or len(starts) < 2:
-        return starts, ends
-    new = np.concatenate([[True], starts[1:] - ends[:-1] >= gap])
-    last = np.concatenate([new[1:], [True]])
-    return starts[new], ends[last]
+def column_runs(mask: np.ndarray, gap: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The True runs of every column of a [F, J] mask at once: (column, start, end) arrays,
+    by column then start; runs of a column less than ``gap`` frames apart joined."""
+    f, j = mask.shape
+    edges = np.diff(np.concatenate([np.zeros((j, 1), np.int8), mask.T.astype(np.int8),
+                                    np.zeros((j, 1), np.int8)], axis=1), axis=1)
+    col, start = np.nonzero(edges == 1)
+    _, end = np.nonzero(edges == -1)
+    if gap > 0 and len(start) > 1:
+        new = np.concatenate([[True], (col[1:] != col[:-1]) | (start[1:] - end[:-1] >= gap)])
+        last = np.concatenate([new[1:], [True]])
+        col, start, end = col[new], start[new], end[last]
+    return col, start, end
 
 
 def _flags_of(kind: str, mask: np.ndarray, names: list[str], on: str, value: np.ndarray | None = None,
               min_len: int = 1, unit: str = "", merge: int = 0) -> list[Flag]:
     """Flags for the runs of a [F, J] mask (one a run of each column, runs closer than
-    ``merge`` frames joined), the worst value kept."""
+    ``merge`` frames joined, runs shorter than ``min_len`` dropped), the worst value kept;
+    at most MAX_FLAGS_PER_KIND."""
+    if not mask.any():
+        return []
+    col, start, end = column_runs(mask, merge)
+    keep = (end - start) >= min_len
+    col, start, end = col[keep][:MAX_FLAGS_PER_KIND], start[keep][:MAX_FLAGS_PER_KIND], end[keep][:MAX_FLAGS_PER_KIND]
     out = []
-    cols = np.flatnonzero(mask.any(axis=0))
-    for j in cols:                                  # a loop over flagged joints, not frames
-        starts, ends = merged_runs(mask[:, j], merge)
-        keep = (ends - starts) >= min_len
-        for s, e in zip(starts[keep], ends[keep]):
-            detail = {}
-            if value is not None:
-                detail["peak" + unit] = float(f"{float(np.nanmax(value[s:e, j])):.3g}")
-            out.append(Flag(kind, names[j] if names else None, int(s), int(e), detail, on))
-            if len(out) >= MAX_FLAGS_PER_KIND:
-                return out
+    for j, s, e in zip(col.tolist(), start.tolist(), end.tolist()):   # a loop over flags, not frames
+        detail = {}
+        if value is not None:
+            detail["peak" + unit] = float(f"{float(np.nanmax(value[s:e, j])):.3g}")
+        out.append(Flag(kind, names[j] if names else None, s, e, detail, on))
     return out
 
 
@@ -153,11 +158,13 @@ def check_motion(motion, body: BodyPoints | None = None) -> Report:
         major = _major_joints(motion.skeleton, stature)
         sub = [names[j] for j in major]
         ok = None if finite is None else finite[:, major]
-        r = rot[:, major]
-        still = (r[1:] == r[:-1]).all(-1)                                      # [F-1, Jm]
-        r32 = r.astype(np.float32)
-        dot = np.abs(np.sum(r32[1:] * r32[:-1], axis=-1))
-        theta = 4.0 * np.sqrt(np.maximum(0.5 * (1.0 - dot), 0.0))   # ~ the angle, exact enough for the checks
+        r32 = np.take(rot, major, axis=1).astype(np.float32)
+        # A quaternion's four float32 as one 16-byte number: "unchanged" in one comparison.
+        packed = r32.view(np.complex128)[..., 0]
+        still = packed[1:] == packed[:-1]                                       # [F-1, Jm]
+        dot = np.abs(r32[1:, :, 0] * r32[:-1, :, 0] + r32[1:, :, 1] * r32[:-1, :, 1]
+                     + r32[1:, :, 2] * r32[:-1, :, 2] + r32[1:, :, 3] * r32[:-1, :, 3])
+        theta = np.sqrt(np.maximum(8.0 * (1.0 - dot), 0.0))   # the angle for small steps (2 acos dot)
         flags += _outside(_rotation_pops(r32, theta, ok, sub, fps), tpose)
         flags += _translation_pops(trans, finite, motion.translated_joints(), names, fps, stature)
         flags += _teleports(trans, finite, motion.skeleton.parents, names, fps, stature)
@@ -183,16 +190,14 @@ def _major_joints(skeleton, stature: float) -> np.ndarray:
     the stature from the joint; roots always."""
     rest = skeleton.rest_positions(include_end_sites=True)
     n = skeleton.n_joints
-    parents = skeleton.parents.tolist()
-    owner = list(range(n)) + [int(j) for j in skeleton.end_sites]   # the joint each point hangs from
-    dist = np.linalg.norm(rest[:, None, :] - rest[None, :n, :], axis=-1).tolist()   # [P, J]
-    extent = [0.0] * n
-    for point, j in enumerate(owner):                      # a loop over joints, not frames
-        k = parents[j] if point < n else j
-        while k >= 0:
-            extent[k] = max(extent[k], dist[point][k])
-            k = parents[k]
-    extent = np.array(extent)
+    parents = skeleton.parents
+    above = np.eye(n, dtype=bool)                          # above[j, k]: k is j or an ancestor of j
+    for j in range(n):                                     # a loop over joints (parents come first)
+        if parents[j] >= 0:
+            above[j] |= above[parents[j]]
+    owner = np.concatenate([np.arange(n), np.fromiter(skeleton.end_sites, np.intp, len(skeleton.end_sites))])
+    dist = np.linalg.norm(rest[:, None, :] - rest[None, :n, :], axis=-1)      # [points, joints]
+    extent = np.where(above[owner], dist, 0.0).max(axis=0)
     keep = (extent >= MAJOR_EXTENT * stature) | (skeleton.parents < 0)
     return np.flatnonzero(keep)
 
@@ -390,15 +395,19 @@ def _as_marker(f: Flag) -> Flag:
 
 
 def _gaps(gap: np.ndarray, names: list[str]) -> list[Flag]:
-    share = gap.mean(axis=0) if len(gap) else np.zeros(gap.shape[1])
-    flags = []
-    for m in np.flatnonzero(share > 0):             # a loop over markers with gaps
-        starts, ends = runs(gap[:, m])
-        k = int(np.argmax(ends - starts))
-        flags.append(Flag("gap", names[m], int(starts[k]), int(ends[k]),
-                          {"share": round(float(share[m]), 4), "longest": int(ends[k] - starts[k]),
-                           "gaps": int(len(starts))}, "marker"))
-    return flags
+    """One flag a marker with missing samples: its longest gap, the share missing, the
+    number of gaps."""
+    if not gap.any():
+        return []
+    share = gap.mean(axis=0)
+    col, start, end = column_runs(gap)
+    length = end - start
+    order = np.lexsort((-length, col))                      # each marker's longest gap first
+    first = order[np.concatenate([[True], col[order][1:] != col[order][:-1]])]
+    count = np.bincount(col, minlength=gap.shape[1])
+    return [Flag("gap", names[m], s, e, {"share": round(float(share[m]), 4), "longest": e - s,
+                                         "gaps": int(count[m])}, "marker")
+            for m, s, e in zip(col[first].tolist(), start[first].tolist(), end[first].tolist())]
 
 
 def _frozen_markers(q, ok, names, fps) -> list[Flag]:
