@@ -125,6 +125,12 @@ def _flags_of(kind: str, mask: np.ndarray, names: list[str], on: str, value: np.
     at most MAX_FLAGS_PER_KIND."""
     if not mask.any():
         return []
+    if min_len > 1:             # only columns with that many flagged frames can hold such a run
+        wide = np.flatnonzero(mask.sum(axis=0) >= min_len)
+        if len(wide) == 0:
+            return []
+        mask, names = mask[:, wide], [names[j] for j in wide] if names else names
+        value = None if value is None else value[:, wide]
     col, start, end = column_runs(mask, merge)
     keep = (end - start) >= min_len
     col, start, end = col[keep][:MAX_FLAGS_PER_KIND], start[keep][:MAX_FLAGS_PER_KIND], end[keep][:MAX_FLAGS_PER_KIND]
@@ -239,7 +245,13 @@ def _rotation_pops(r, theta, ok, names, fps) -> list[Flag]:
 
 
 def _translation_pops(trans, finite, moving, names, fps, stature) -> list[Flag]:
-    if not moving.any():
+    """Linear pops of the joints whose translation is animated (position channels that
+    change: a 6-channel BVH carries constant offsets on most joints)."""
+    moving = np.flatnonzero(moving)
+    if len(moving) > 1:
+        t = trans[:, moving]
+        moving = moving[(t != t[:1]).any(axis=(0, 2))]
+    if len(moving) == 0:
         return []
     p = trans[:, moving] / stature
     dev = np.linalg.norm(p[1:-1] - 0.5 * (p[:-2] + p[2:]), axis=-1)
@@ -250,7 +262,7 @@ def _translation_pops(trans, finite, moving, names, fps, stature) -> list[Flag]:
         fin = finite[:, moving]
         pop &= fin[:-2] & fin[1:-1] & fin[2:]
     pop = pop | (dilate(pop, 1) & (dev > 0.5 * POP_MIN_DISTANCE))
-    sub = [n for n, m in zip(names, moving) if m]
+    sub = [names[j] for j in moving]
     return _flags_of("pop", _pad(pop, 1), sub, "joint", _pad(dev, 1), unit="_statures", merge=_merge(fps))
 
 
@@ -317,7 +329,8 @@ def skating(body: BodyPoints) -> list[Flag]:
         if len(p) < 3 or not np.isfinite(p).any():
             continue
         v = np.gradient(np.nan_to_num(p), axis=0) * RATE
-        floor = np.nanpercentile(p[:, up], 2)
+        height = p[:, up]
+        floor = np.percentile(height[np.isfinite(height)], 2)
         speed = np.linalg.norm(v[:, h], axis=-1)
         low = (p[:, up] - floor < CONTACT_HEIGHT) & (np.abs(v[:, up]) < CONTACT_VSPEED) & (speed < CONTACT_MAX_SPEED)
         contact = _long_runs(low, int(round(CONTACT_MIN_S * RATE)))
