@@ -29,8 +29,20 @@ class ArchiveSession:
             return self.catalog.get_by_id(clip.id) or clip
 
     def details(self, clip: Clip) -> dict:
+        """Joint names and warnings of a clip and, under "qa", its capture QA (or None)."""
         with self._lock:
-            return self.catalog.details(clip.id)
+            return dict(self.catalog.details(clip.id), qa=self.catalog.qa_of(clip.id))
+
+    def similar(self, clip: Clip, limit: int = 10, progress=None) -> list:
+        """The catalogued clips most like ``clip`` (library.similar.Match, best first); call
+        from a worker: clips without descriptors are read in full first."""
+        from ..library.insight import fill_missing
+        from ..library.insight_commands import similar_to
+        from ..library.similar import Index
+        with Catalog(self.catalog_path, self.root) as own:     # its own connection: the UI's stays free
+            fill_missing(own, progress)
+            index = Index.from_catalog(own)
+            return similar_to(index, self.file(clip), None, limit, own)
 
     def file(self, clip: Clip) -> Path:
         return self.catalog.absolute(clip.path)

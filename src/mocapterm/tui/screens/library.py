@@ -19,6 +19,7 @@ from ..widgets.clip_table import ClipTable
 from ..widgets.preview_pane import PreviewPane
 from ..widgets.skeleton_tree import SkeletonTree
 from .dialogs import PromptDialog
+from .similar import SimilarDialog
 
 FILTER_DELAY = 0.15     # s of quiet typing before the filter runs
 LOAD_DELAY = 0.3        # s on a clip before its frames are read for the preview
@@ -37,6 +38,8 @@ class LibraryScreen(Screen):
         Binding("x", "transition", "Transition", show=False,
                 tooltip="Transition between the marked clips"),
         Binding("u", "rescan", "Rescan", show=False, tooltip="Rescan the archive"),
+        Binding("f", "similar", "Similar", show=False,   # 80 columns have no room left in the footer
+                tooltip="List the clips most like this one and open one"),
     ]
 
     def __init__(self):
@@ -293,6 +296,51 @@ class LibraryScreen(Screen):
     def action_transition(self) -> None:
         self.app.selection = self.chosen_clips()
         self.app.switch_mode("transition")
+
+    # --- similar clips ---------------------------------------------------------------------------
+
+    def action_similar(self) -> None:
+        clip = self.query_one(ClipTable).current
+        if clip is None or clip.error or clip.deleted:
+            return
+        self._status(f"looking for clips like {clip.name}…")
+        self._find_similar(clip)
+
+    @work(thread=True, exclusive=True, group="similar")
+    def _find_similar(self, clip) -> None:
+        try:
+            matches = self.session.similar(clip)
+        except MocaptermError as exc:
+            self.app.call_from_thread(self._similar_failed, str(exc))
+            return
+        self.app.call_from_thread(self._similar_found, clip, matches)
+
+    def _similar_failed(self, message: str) -> None:
+        self._status()
+        self.notify(message, severity="error", timeout=6)
+
+    def _similar_found(self, clip, matches) -> None:
+        self._status()
+        self.reload(keep=clip.id)          # descriptors and QA may have just been read
+
+        def opened(match) -> None:
+            if match is not None:
+                self.open_clip(match.path)
+
+        self.app.push_screen(SimilarDialog(f"Clips like {clip.name}", matches), opened)
+
+    def open_clip(self, path: str) -> None:
+        """Put the cursor on a catalogued clip (clearing a filter that hides it) and preview it."""
+        target = self.session.catalog.get(path)
+        if target is None:
+            return
+        table = self.query_one(ClipTable)
+        if target.id not in {c.id for c in table.clips}:
+            self.query_one("#filter", Input).value = ""
+            self.query_text = ""
+            self.reload(keep=target.id)
+        table.set_clips(table.clips, target.id)
+        self._chosen(ClipTable.Chosen(table, target))
 
     # --- scanning --------------------------------------------------------------------------------
 

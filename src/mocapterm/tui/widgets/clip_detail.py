@@ -1,4 +1,5 @@
-"""ClipDetail: the metadata, validation messages, tags and note of the highlighted clip."""
+"""ClipDetail: the metadata, validation messages, tags and note of the highlighted clip,
+and its capture QA flags over time."""
 
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ from textual.widgets import Static
 
 from ...library.catalog import Clip
 from ...library.columns import format_duration, format_ratio, format_size
+from .qa_chart import QAChart
 
 
 def metadata_table(clip: Clip) -> Table:
@@ -69,13 +71,20 @@ class ClipDetail(VerticalScroll):
         yield Static(id="detail-meta")
         yield Static(id="detail-user")
         yield Static(id="detail-messages")
+        yield QAChart(id="detail-qa")
 
     def show(self, clip: Clip | None, details: dict | None = None) -> None:
+        """Show a clip; ``details`` holds its joint names and warnings and, under "qa",
+        the catalogue's QA of it (None when it has none yet)."""
         if clip is None:
             self.query_one("#detail-meta", Static).update(Text("no clip selected", style="dim"))
             self.query_one("#detail-user", Static).update("")
             self.query_one("#detail-messages", Static).update("")
+            self.query_one(QAChart).display = False
             return
+        chart = self.query_one(QAChart)
+        chart.display = not clip.error
+        chart.show((details or {}).get("qa"), clip.frames)
         self.query_one("#detail-meta", Static).update(metadata_table(clip))
         self.query_one("#detail-user", Static).update(user_text(clip))
         warnings = (details or {}).get("warnings", [])
