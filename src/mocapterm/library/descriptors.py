@@ -34,8 +34,8 @@ WINDOW = 15              # frames at RATE: 0.5 s a window
 FEATURES = 10
 SCALE = 100.0            # int8 steps a stature
 VERSION = 1              # bumped when descriptors change meaning: old ones are recomputed
-FEATURE_NAMES = ("lhand_up", "rhand_up", "lhand_fwd", "rhand_fwd", "hands_apart",
-                 "lfoot_up", "rfoot_up", "lfoot_fwd", "rfoot_fwd", "root_speed")
+FEATURE_NAMES = ("lhand_up", "rhand_up", "lhand_fwd", "rhand_fwd", "hands_apart",   # a window's
+                 "lfoot_up", "rfoot_up", "lfoot_fwd", "rfoot_fwd", "root_speed")    # columns
 _P = {name: i for i, name in enumerate(CANONICAL)}
 
 
@@ -146,23 +146,18 @@ def _marker_points(markers, found: dict[str, list[int]]) -> np.ndarray:
     p = markers.positions
     out = np.full((len(i0), len(CANONICAL), 3), np.nan)
     for point, idx in found.items():
-        with np.errstate(invalid="ignore"), _quiet():
-            centre = np.nanmean(p[:, idx], axis=1)          # [F, 3]; NaN where all missing
+        centre = _mean_present(p[:, idx])                   # [F, 3]; NaN where all missing
         out[:, _P[point]] = centre[i0] * (1 - t[:, None]) + centre[np.minimum(i0 + 1, len(centre) - 1)] * t[:, None]
     return out
 
 
-class _quiet:
-    """Silences numpy's 'mean of empty slice' (an all-missing frame is NaN, as meant)."""
-
-    def __enter__(self):
-        import warnings
-        self._w = warnings.catch_warnings()
-        self._w.__enter__()
-        warnings.simplefilter("ignore", RuntimeWarning)
-
-    def __exit__(self, *exc):
-        self._w.__exit__(*exc)
+def _mean_present(p: np.ndarray) -> np.ndarray:
+    """[F, K, 3] -> [F, 3]: the mean of the markers present in each frame (NaN if none)."""
+    present = np.isfinite(p[..., 0])
+    count = present.sum(axis=1)[:, None]
+    total = np.where(present[..., None], p, 0.0).sum(axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(count > 0, total / count, np.nan)
 
 
 def body_points(data, maps) -> BodyPoints | None:

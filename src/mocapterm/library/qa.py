@@ -37,7 +37,6 @@ TELEPORT_SPEED = 8.0           # statures/s (about 14 m/s for 1.7 m): faster tha
 TELEPORT_MIN_DISTANCE = 0.1    # statures in one frame
 FROZEN_MIN_S = 0.5             # seconds without any change
 FROZEN_EPS = 1e-7              # "no change" for a marker, statures
-FROZEN_RANGE_RAD = np.radians(2.0)   # the joint moves at least this much elsewhere in the clip
 MOVING_REST = 0.05             # statures/s: the mean speed of the rest of the body that counts as moving
 CONTACT_HEIGHT = 0.02          # statures above the foot's own lowest height
 CONTACT_VSPEED = 0.25          # statures/s vertically
@@ -397,14 +396,9 @@ def check_markers(markers, body: BodyPoints | None = None) -> Report:
                            merge=_merge(fps))
         flags += _frozen_markers(q, ok, names, fps)
     if body is not None:
-        flags += [_as_marker(f) for f in skating(body)] + tposes(body)
+        flags += skating(body) + tposes(body)      # found on the canonical feet and arms
     share = float(gap.mean()) if gap.size else 0.0
     return Report(flags, share)
-
-
-def _as_marker(f: Flag) -> Flag:
-    f.on = "joint"      # skating is found on the canonical foot, which names no one marker
-    return f
 
 
 def _gaps(gap: np.ndarray, names: list[str]) -> list[Flag]:
