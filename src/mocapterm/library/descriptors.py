@@ -77,6 +77,15 @@ class Descriptor:
                 "descriptor_frames30": int(self.frames30), "descriptor_map": self.joint_map}
 
 
+def length(v: np.ndarray) -> np.ndarray:
+    """Euclidean length along the last axis (2 or 3 components): the components' squares
+    summed one by one, a fifth of np.linalg.norm's time on the short arrays here."""
+    total = v[..., 0] * v[..., 0]
+    for k in range(1, v.shape[-1]):                       # two or three components
+        total = total + v[..., k] * v[..., k]
+    return np.sqrt(total)
+
+
 def decode_windows(blob: bytes) -> np.ndarray:
     """Stored bytes back to windows [W, FEATURES] int8 (a partial last row is dropped)."""
     a = np.frombuffer(blob, dtype=np.int8)
@@ -192,7 +201,7 @@ def _stature(pos: np.ndarray, up: int) -> float:
     head's height above the lower foot where the legs are not all there."""
     pos = pos[::MEDIAN_STEP]
     g = lambda name: pos[:, _P[name]]   # noqa: E731
-    dist = lambda a, b: np.linalg.norm(g(a) - g(b), axis=-1)   # noqa: E731
+    dist = lambda a, b: length(g(a) - g(b))   # noqa: E731
     legs = 0.5 * (dist("lhip", "lknee") + dist("lknee", "lfoot") + dist("rhip", "rknee") + dist("rknee", "rfoot"))
     total = _median(dist("root", "head") + legs)
     if not np.isfinite(total):
@@ -216,7 +225,7 @@ def frame_features(body: BodyPoints) -> np.ndarray:
     g = lambda name: pos[:, _P[name]]   # noqa: E731
     side = np.nan_to_num(g("lhip") - g("rhip")) + np.nan_to_num(g("lshoulder") - g("rshoulder"))
     lat = np.stack([side[:, h1], side[:, h2]], axis=-1)
-    norm = np.linalg.norm(lat, axis=-1, keepdims=True)
+    norm = length(lat)[:, None]
     lat = np.where(norm > 1e-9, lat / np.maximum(norm, 1e-12), (1.0, 0.0))
     fwd = np.stack([lat[:, 1], -lat[:, 0]], axis=-1)          # lateral x up
     arm, leg = limb_lengths(body)
@@ -238,7 +247,7 @@ def limb_lengths(body: BodyPoints) -> tuple[float, float]:
     of both sides; a limb a clip lacks is estimated from the stature."""
     pos = body.positions[::MEDIAN_STEP]
     g = lambda name: pos[:, _P[name]]   # noqa: E731
-    dist = lambda a, b: np.linalg.norm(g(a) - g(b), axis=-1)   # noqa: E731
+    dist = lambda a, b: length(g(a) - g(b))   # noqa: E731
     arm = _median(0.5 * (dist("lshoulder", "lelbow") + dist("lelbow", "lhand")
                          + dist("rshoulder", "relbow") + dist("relbow", "rhand")))
     leg = _median(0.5 * (dist("lhip", "lknee") + dist("lknee", "lfoot")
@@ -255,7 +264,7 @@ def _root_speed(root: np.ndarray, h1: int, h2: int) -> np.ndarray:
     a = np.clip(np.arange(n) - half, 0, n - 1)
     b = np.clip(np.arange(n) + half, 0, n - 1)
     span = np.maximum(b - a, 1)
-    return np.linalg.norm(hz[b] - hz[a], axis=-1) * (WINDOW / span)
+    return length(hz[b] - hz[a]) * (WINDOW / span)
 
 
 def _fill_gaps(f: np.ndarray) -> np.ndarray:

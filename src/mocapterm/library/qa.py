@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .descriptors import RATE, BodyPoints, _P
+from .descriptors import RATE, BodyPoints, _P, length
 
 KINDS = ("nan", "frozen", "pop", "teleport", "skate", "tpose", "gap")
 
@@ -171,7 +171,7 @@ def check_motion(motion, body: BodyPoints | None = None) -> Report:
                      + r32[1:, :, 2] * r32[:-1, :, 2] + r32[1:, :, 3] * r32[:-1, :, 3])
         theta = np.sqrt(np.maximum(8.0 * (1.0 - dot), 0.0))   # the angle for small steps (2 acos dot)
         flags += _outside(_rotation_pops(r32, theta, ok, sub, fps), tpose)
-        flags += _translation_pops(trans, finite, motion.translated_joints(), names, fps, stature)
+        flags += _translation_pops(trans, finite, names, fps, stature)
         flags += _teleports(trans, finite, motion.skeleton.parents, names, fps, stature)
         flags += _frozen_rotations(still, ok, sub, fps)
     if body is not None:
@@ -201,7 +201,7 @@ def _major_joints(skeleton, stature: float) -> np.ndarray:
         if parents[j] >= 0:
             above[j] |= above[parents[j]]
     owner = np.concatenate([np.arange(n), np.fromiter(skeleton.end_sites, np.intp, len(skeleton.end_sites))])
-    dist = np.linalg.norm(rest[:, None, :] - rest[None, :n, :], axis=-1)      # [points, joints]
+    dist = length(rest[:, None, :] - rest[None, :n, :])      # [points, joints]
     extent = np.where(above[owner], dist, 0.0).max(axis=0)
     keep = (extent >= MAJOR_EXTENT * stature) | (skeleton.parents < 0)
     return np.flatnonzero(keep)
@@ -243,18 +243,16 @@ def _rotation_pops(r, theta, ok, names, fps) -> list[Flag]:
     return _flags_of("pop", mask, names, "joint", value, unit="_deg", merge=_merge(fps))
 
 
-def _translation_pops(trans, finite, moving, names, fps, stature) -> list[Flag]:
-    """Linear pops of the joints whose translation is animated (position channels that
-    change: a 6-channel BVH carries constant offsets on most joints)."""
-    moving = np.flatnonzero(moving)
-    if len(moving) > 1:
-        t = trans[:, moving]
-        moving = moving[(t != t[:1]).any(axis=(0, 2))]
+def _translation_pops(trans, finite, names, fps, stature) -> list[Flag]:
+    """Linear pops of the joints whose translation changes (the root, and the few joints a
+    file animates: a 6-channel BVH carries constant offsets on most)."""
+    flat = trans.reshape(len(trans), -1)            # one 2-D pass: a tuple of axes is 10x slower
+    moving = np.flatnonzero((flat != flat[:1]).any(axis=0).reshape(-1, 3).any(axis=-1))
     if len(moving) == 0:
         return []
     p = trans[:, moving] / stature
-    dev = np.linalg.norm(p[1:-1] - 0.5 * (p[:-2] + p[2:]), axis=-1)
-    sep = np.linalg.norm(p[2:] - p[:-2], axis=-1)
+    dev = length(p[1:-1] - 0.5 * (p[:-2] + p[2:]))
+    sep = length(p[2:] - p[:-2])
     accel = 2.0 * dev * fps * fps
     pop = (accel > POP_LINEAR_ACCEL) & (dev > POP_MIN_DISTANCE) & (dev > sep)
     if finite is not None:
@@ -281,8 +279,8 @@ def _pad(a: np.ndarray, k: int) -> np.ndarray:
 def _teleports(trans, finite, parents, names, fps, stature) -> list[Flag]:
     roots = np.flatnonzero(parents < 0)
     p = trans[:, roots] / stature
-    step = np.linalg.norm(np.diff(p, axis=0), axis=-1)                          # frame t-1 -> t
-    later = np.linalg.norm(p[np.minimum(np.arange(2, len(p) + 1), len(p) - 1)] - p[:-1], axis=-1)
+    step = length(np.diff(p, axis=0))                          # frame t-1 -> t
+    later = length(p[np.minimum(np.arange(2, len(p) + 1), len(p) - 1)] - p[:-1])
     jump = (step * fps > TELEPORT_SPEED) & (step > TELEPORT_MIN_DISTANCE) & (later > 0.5 * step)
     if finite is not None:
         jump &= finite[:-1, roots] & finite[1:, roots]
@@ -329,8 +327,9 @@ def skating(body: BodyPoints) -> list[Flag]:
             continue
         v = np.gradient(np.nan_to_num(p), axis=0) * RATE
         height = p[:, up]
-        floor = np.percentile(height[np.isfinite(height)], 2)
-        speed = np.linalg.norm(v[:, h], axis=-1)
+        height = height[np.isfinite(height)]
+        floor = np.partition(height, len(height) // 50)[len(height) // 50]   # the 2nd percentile
+        speed = length(v[:, h])
         low = (p[:, up] - floor < CONTACT_HEIGHT) & (np.abs(v[:, up]) < CONTACT_VSPEED) & (speed < CONTACT_MAX_SPEED)
         contact = _long_runs(low, int(round(CONTACT_MIN_S * RATE)))
         slide = contact & (speed > SKATE_SPEED)
@@ -356,7 +355,7 @@ def tposes(body: BodyPoints) -> list[Flag]:
     up = body.up
     arm_l = pos[:, _P["lhand"]] - pos[:, _P["lshoulder"]]
     arm_r = pos[:, _P["rhand"]] - pos[:, _P["rshoulder"]]
-    len_l, len_r = np.linalg.norm(arm_l, axis=-1), np.linalg.norm(arm_r, axis=-1)
+    len_l, len_r = length(arm_l), length(arm_r)
     if not (np.isfinite(len_l).any() and np.isfinite(len_r).any()):
         return []
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -387,7 +386,7 @@ def check_markers(markers, body: BodyPoints | None = None) -> Report:
     if markers.n_frames >= 3:
         q = np.nan_to_num(p) / stature
         ok = ~gap
-        dev = np.linalg.norm(q[1:-1] - 0.5 * (q[:-2] + q[2:]), axis=-1)
+        dev = length(q[1:-1] - 0.5 * (q[:-2] + q[2:]))
         accel = 2.0 * dev * fps * fps
         both = ok[:-2] & ok[1:-1] & ok[2:]
         pop = both & (accel > POP_LINEAR_ACCEL) & (dev > POP_MIN_DISTANCE)
@@ -418,7 +417,7 @@ def _gaps(gap: np.ndarray, names: list[str]) -> list[Flag]:
 
 
 def _frozen_markers(q, ok, names, fps) -> list[Flag]:
-    step = np.linalg.norm(np.diff(q, axis=0), axis=-1)
+    step = length(np.diff(q, axis=0))
     both = ok[1:] & ok[:-1]
     still = (step < FROZEN_EPS) & both
     rest = np.sum(np.where(both & ~still, step, 0.0), axis=1) / np.maximum(both.sum(axis=1), 1) * fps
