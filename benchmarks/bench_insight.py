@@ -113,11 +113,10 @@ def bench_scan(repeat: int) -> list[dict]:
     real_insight = probe_module._insight
 
     def run(with_insight: bool) -> float:
-        probe_module._insight = real_insight if with_insight else (lambda data: {})
+        probe_module._insight = real_insight if with_insight else (lambda data, maps=None: {})
         try:
             t = time.process_time()
-            for f in files:
-                probe_module.probe(str(f), f.name, validate=True)
+            probe_module.probe_batch([(str(f), f.name, None) for f in files], validate=True)
             return time.process_time() - t
         finally:
             probe_module._insight = real_insight
@@ -150,7 +149,7 @@ def bench_scan_archive(copies: int, repeat: int) -> list[dict]:
 
         def run(with_insight: bool) -> float:
             shutil.rmtree(root / ".mocapterm", ignore_errors=True)
-            probe_module._insight = real_insight if with_insight else (lambda data: {})
+            probe_module._insight = real_insight if with_insight else (lambda data, maps=None: {})
             try:
                 t = time.process_time()
                 scan(root, validate=True, workers=1)

@@ -129,6 +129,9 @@ def test_similar_frames_option_and_errors(tmp_path, corpus):
     bad = CliRunner().invoke(cli, ["similar", str(root / "bvh/05_20-daz.bvh"), "--frames", "9:3",
                                    "--catalog", str(cat)])
     assert bad.exit_code != 0 and "--frames 9:3" in bad.output and "Traceback" not in bad.output
+    camera = CliRunner().invoke(cli, ["similar", str(corpus / "ase/CameraRollAnim.ase"), "--catalog", str(cat)])
+    assert camera.exit_code != 0 and "no joint map names its joints" in camera.output
+    assert "Traceback" not in camera.output
 
 
 def test_duplicates_json_contract(tmp_path, corpus):

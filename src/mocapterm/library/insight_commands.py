@@ -126,7 +126,7 @@ def duplicates(catalog, archive, as_json):
         _fill(cat, as_json)
         index = Index.from_catalog(cat)
         with _progress("comparing clips", enabled=not as_json) as progress:
-            found = groups(index, duplicate_pairs(index, progress=progress))
+            found = groups(index, duplicate_pairs(index, _frame_reader(cat, index), progress=progress))
         for g in found:
             g["files"] = [str(cat.absolute(f)) for f in g["files"]]
             for p in g["pairs"]:
@@ -138,6 +138,30 @@ def duplicates(catalog, archive, as_json):
         click.echo("no duplicates found", err=True)
     for g in found:
         click.echo(f"{g['score']:.3f}  " + "\n       ".join(g["files"]))
+
+
+def _frame_reader(cat, index):
+    """``exact(c)`` for duplicate_pairs: clip c's 30 Hz features read again from its file
+    (int8 steps), or None when it cannot be read or named any more."""
+    import warnings
+
+    import numpy as np
+
+    from .. import io
+    from ..errors import MocaptermError
+    from .descriptors import SCALE, body_points, frame_features
+    from .jointmap import registered_maps
+    maps = registered_maps()
+
+    def exact(c: int):
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                body = body_points(io.load(cat.absolute(index.paths[c])), maps)
+        except (MocaptermError, OSError):
+            return None
+        return None if body is None else frame_features(body) * np.float32(SCALE)
+    return exact
 
 
 @click.command()

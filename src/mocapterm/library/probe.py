@@ -38,11 +38,14 @@ def strip_path(message: str, path) -> str:
     return message[len(prefix):] if message.startswith(prefix) else message
 
 
-def probe(path: str, rel: str, *, validate: bool = False, known_hash: str | None = None) -> dict:
-    """The catalogue row of one file (keys: catalog.SCANNED_COLUMNS plus ``path``).
+def probe(path: str, rel: str, *, validate: bool = False, known_hash: str | None = None,
+          joint_maps=None) -> dict:
+    """The catalogue row of one file (keys: catalog.SCANNED_COLUMNS plus ``path``; with
+    ``validate``, the descriptor and QA fields of library/insight.py too).
 
     With ``known_hash`` given and equal to the file's hash, only stat fields come back
-    (``unchanged`` True): the file was touched, not changed.
+    (``unchanged`` True): the file was touched, not changed. ``joint_maps`` (the plugins'
+    joint maps, ``jointmap.registered_maps()``) saves asking the plugins again for each file.
     """
     from .. import io
     try:
@@ -86,21 +89,21 @@ def probe(path: str, rel: str, *, validate: bool = False, known_hash: str | None
         return row
     row.update(_metadata(meta, path))
     if data is not None:
-        row.update(_insight(data))
+        row.update(_insight(data, joint_maps))
         if "insight_error" in row:
             row["warnings"] = json.dumps(json.loads(row["warnings"]) + [row.pop("insight_error")])
             row["n_warnings"] += 1
     return row
 
 
-def _insight(data) -> dict:
+def _insight(data, joint_maps=None) -> dict:
     """Descriptors and QA of a fully read clip; a failure is recorded as a warning (with
     empty results, so the clip is not read again for them) and never stops the scan."""
     from .insight import analyse
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
-            return analyse(data)
+            return analyse(data, joint_maps)
     except Exception as exc:    # a bug in the analysis must not lose the clip's row
         return {"descriptor": "", "qa": "[]", "qa_kinds": "", "qa_gaps": None,
                 "insight_error": f"descriptors and QA failed: {type(exc).__name__}: {exc}"}
@@ -136,4 +139,8 @@ def _metadata(meta, path) -> dict:
 
 def probe_batch(jobs: list[tuple[str, str, str | None]], validate: bool = False) -> list[dict]:
     """Probe several files in one worker call (amortises the process round trip)."""
-    return [probe(path, rel, validate=validate, known_hash=known) for path, rel, known in jobs]
+    maps = None
+    if validate:
+        from .jointmap import registered_maps
+        maps = registered_maps()
+    return [probe(path, rel, validate=validate, known_hash=known, joint_maps=maps) for path, rel, known in jobs]

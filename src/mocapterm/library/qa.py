@@ -316,36 +316,35 @@ def _to_source(body: BodyPoints, flags: list[Flag]) -> list[Flag]:
 def skating(body: BodyPoints) -> list[Flag]:
     """Feet sliding while they stand: a foot within CONTACT_HEIGHT of its own lowest height,
     barely moving up or down and slower than CONTACT_MAX_SPEED for CONTACT_MIN_S stands;
-    moving along the floor faster than SKATE_SPEED for SKATE_MIN_S while standing skates."""
-    pos = body.positions / body.stature
+    moving along the floor faster than SKATE_SPEED for SKATE_MIN_S while standing skates.
+    Both feet at once: columns of [F, 2] arrays."""
+    feet = body.positions[:, [_P["lfoot"], _P["rfoot"]]] / body.stature      # [F, 2, 3]
+    if len(feet) < 3 or not np.isfinite(feet).all():
+        return []
     up = body.up
-    h = [(up + 1) % 3, (up + 2) % 3]
-    flags = []
-    for foot in ("lfoot", "rfoot"):
-        p = pos[:, _P[foot]]
-        if len(p) < 3 or not np.isfinite(p).any():
-            continue
-        v = np.gradient(np.nan_to_num(p), axis=0) * RATE
-        height = p[:, up]
-        height = height[np.isfinite(height)]
-        floor = np.partition(height, len(height) // 50)[len(height) // 50]   # the 2nd percentile
-        speed = length(v[:, h])
-        low = (p[:, up] - floor < CONTACT_HEIGHT) & (np.abs(v[:, up]) < CONTACT_VSPEED) & (speed < CONTACT_MAX_SPEED)
-        contact = _long_runs(low, int(round(CONTACT_MIN_S * RATE)))
-        slide = contact & (speed > SKATE_SPEED)
-        flags += _flags_of("skate", slide[:, None], [foot], "joint", speed[:, None],
-                           min_len=int(round(SKATE_MIN_S * RATE)), unit="_statures_per_s")
+    v = np.empty_like(feet)                                   # central differences, a frame a step
+    v[1:-1] = 0.5 * (feet[2:] - feet[:-2])
+    v[0], v[-1] = feet[1] - feet[0], feet[-1] - feet[-2]
+    v *= RATE
+    height = feet[..., up]
+    k = len(height) // 50
+    floor = np.partition(height, k, axis=0)[k]                # each foot's 2nd percentile
+    speed = length(v[..., [(up + 1) % 3, (up + 2) % 3]])
+    low = (height - floor < CONTACT_HEIGHT) & (np.abs(v[..., up]) < CONTACT_VSPEED) & (speed < CONTACT_MAX_SPEED)
+    slide = _long_runs(low, int(round(CONTACT_MIN_S * RATE))) & (speed > SKATE_SPEED)
+    flags = _flags_of("skate", slide, ["lfoot", "rfoot"], "joint", speed,
+                      min_len=int(round(SKATE_MIN_S * RATE)), unit="_statures_per_s")
     return _to_source(body, flags)
 
 
 def _long_runs(mask: np.ndarray, min_len: int) -> np.ndarray:
-    """The mask with its runs shorter than ``min_len`` cleared."""
-    starts, ends = runs(mask)
-    keep = np.zeros(len(mask) + 1, np.int64)
-    long = (ends - starts) >= min_len
-    np.add.at(keep, starts[long], 1)
-    np.add.at(keep, ends[long], -1)
-    return np.cumsum(keep[:-1]) > 0
+    """A [F, J] mask with its runs shorter than ``min_len`` cleared."""
+    col, start, end = column_runs(mask)
+    long = (end - start) >= min_len
+    edges = np.zeros((len(mask) + 1, mask.shape[1]), np.int64)
+    np.add.at(edges, (start[long], col[long]), 1)
+    np.add.at(edges, (end[long], col[long]), -1)
+    return np.cumsum(edges[:-1], axis=0) > 0
 
 
 def tposes(body: BodyPoints) -> list[Flag]:
