@@ -122,8 +122,8 @@ def _skeleton_points(motion, found: dict[str, list[int]]) -> np.ndarray:
     remap[sub] = np.arange(len(sub))
     parents = np.where(sk.parents[sub] >= 0, remap[np.maximum(sk.parents[sub], 0)], -1)
     i0, t = _grid(motion.n_frames, motion.fps)
-    if motion.fps >= 2 * RATE:
-        # Fast clips: the nearest frame (at most 1/(2 fps) away; exact for 60, 120, 240 Hz).
+    if motion.fps >= 2 * RATE or not t.any():
+        # Fast clips: the nearest frame (at most 1/(2 fps) away; exact for 30, 60, 120, 240 Hz).
         frames = np.minimum(i0 + np.rint(t).astype(np.intp), motion.n_frames - 1)
         lerp = _fk(motion, sub, parents, frames)
     else:

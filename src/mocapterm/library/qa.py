@@ -171,7 +171,7 @@ def check_motion(motion, body: BodyPoints | None = None) -> Report:
                      + r32[1:, :, 2] * r32[:-1, :, 2] + r32[1:, :, 3] * r32[:-1, :, 3])
         theta = np.sqrt(np.maximum(8.0 * (1.0 - dot), 0.0))   # the angle for small steps (2 acos dot)
         flags += _outside(_rotation_pops(r32, theta, ok, sub, fps), tpose)
-        flags += _translation_pops(trans, finite, names, fps, stature)
+        flags += _translation_pops(trans, finite, motion.translated_joints(), names, fps, stature)
         flags += _teleports(trans, finite, motion.skeleton.parents, names, fps, stature)
         flags += _frozen_rotations(still, ok, sub, fps)
     if body is not None:
@@ -243,11 +243,13 @@ def _rotation_pops(r, theta, ok, names, fps) -> list[Flag]:
     return _flags_of("pop", mask, names, "joint", value, unit="_deg", merge=_merge(fps))
 
 
-def _translation_pops(trans, finite, names, fps, stature) -> list[Flag]:
-    """Linear pops of the joints whose translation changes (the root, and the few joints a
-    file animates: a 6-channel BVH carries constant offsets on most)."""
-    flat = trans.reshape(len(trans), -1)            # one 2-D pass: a tuple of axes is 10x slower
-    moving = np.flatnonzero((flat != flat[:1]).any(axis=0).reshape(-1, 3).any(axis=-1))
+def _translation_pops(trans, finite, translated, names, fps, stature) -> list[Flag]:
+    """Linear pops of the joints with position channels whose translation changes (the
+    root, and the few joints a file animates: a 6-channel BVH carries constant offsets on
+    most)."""
+    moving = np.flatnonzero(translated)
+    flat = trans[:, moving].reshape(len(trans), -1)   # one 2-D pass: a tuple of axes is 10x slower
+    moving = moving[(flat != flat[:1]).any(axis=0).reshape(-1, 3).any(axis=-1)]
     if len(moving) == 0:
         return []
     p = trans[:, moving] / stature
