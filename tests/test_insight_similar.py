@@ -124,6 +124,8 @@ def test_similar_frames_option_and_errors(tmp_path, corpus):
     cat = root / ".mocapterm" / "catalog.sqlite"
     out = json.loads(_run("similar", root / "bvh/05_20-daz.bvh", "--frames", "240:720", "--catalog", cat, "--json"))
     assert out[0]["file"].endswith("05_20-daz.bvh") and abs(out[0]["start"] - 240) <= 12
+    # the same stretch of the take on the other skeleton: within 3 frames at 30 Hz
+    assert out[1]["file"].endswith("05_20-mb.bvh") and abs(out[1]["start"] - 240) <= 12
     whole = json.loads(_run("similar", root / "bvh/05_20-daz.bvh", "--catalog", cat, "--json"))
     assert whole[0]["file"].endswith("05_20-mb.bvh")      # itself left out: the other skeleton first
     bad = CliRunner().invoke(cli, ["similar", str(root / "bvh/05_20-daz.bvh"), "--frames", "9:3",
