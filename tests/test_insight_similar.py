@@ -150,3 +150,10 @@ def test_duplicates_json_contract(tmp_path, corpus):
         assert set(g) == {"files", "score", "pairs"} and 0 < g["score"] <= 1
         for p in g["pairs"]:
             assert set(p) == {"a", "b", "score", "a_frames", "b_frames"}
+
+
+def test_descriptors_have_no_loop_over_frames(corpus):
+    from .complexity import assert_flat
+    clip = load("bvh/01_01.bvh")
+    describe = lambda m: D.describe(D.body_points(m, BUILTIN_MAPS))   # noqa: E731
+    assert_flat(lambda n: clip.slice(0, n), describe, small=300, large=2700, slack=20)
