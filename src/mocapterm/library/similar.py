@@ -104,6 +104,11 @@ class Index:
             self.frames.append(int(frames or 0))
             self.frames30.append(int(frames30 or len(w) * _d.WINDOW))
             parts.append(w)
+        self._lay_out(parts)
+        self._coarse_arrays()
+
+    def _lay_out(self, parts: list[np.ndarray]) -> None:
+        """The clips' windows end to end, PAD empty windows before, between and after."""
         lengths = np.array([len(w) for w in parts], np.int64)
         self.lengths = lengths
         self.offsets = PAD + np.concatenate([[0], np.cumsum(lengths + PAD)[:-1]]).astype(np.int64) \
@@ -115,12 +120,18 @@ class Index:
             o = self.offsets[c]
             self.windows[o:o + len(w)] = w
             self.owner[o:o + len(w)] = c
+
+    def _coarse_arrays(self) -> None:
+        """What the coarse pass reads: squared norms, real-window flags, each offset's clip
+        (``segment``) and the clip of the last real window at or before it (``last_owner``),
+        and every stride-th window kept contiguous."""
+        total = len(self.windows)
         self.norms = np.einsum("ij,ij->i", self.windows, self.windows)
         self.real = (self.owner >= 0).astype(np.float32)
         # segment[o]: the clip whose offsets o belongs to (its leading pad and its windows);
         # last_owner[o]: the clip of the last real window at or before o.
         starts = np.zeros(total, np.int32)
-        if len(parts):
+        if len(self.offsets):
             starts[self.offsets - PAD] = 1
         self.segment = np.maximum(np.cumsum(starts) - 1, 0).astype(np.int32)
         self.last_owner = np.maximum.accumulate(self.owner) if total else self.owner
