@@ -308,8 +308,10 @@ class LibraryScreen(Screen):
 
     @work(thread=True, exclusive=True, group="similar")
     def _find_similar(self, clip) -> None:
+        def progress(done, total):     # clips not yet read in full are read first
+            self.app.call_from_thread(self._status, f"reading clips for descriptors and QA: {done} of {total}…")
         try:
-            matches = self.session.similar(clip)
+            matches = self.session.similar(clip, progress=progress)
         except MocaptermError as exc:
             self.app.call_from_thread(self._similar_failed, str(exc))
             return
