@@ -143,10 +143,16 @@ def _fk(motion, sub, parents, frames) -> np.ndarray:
         (lambda a: np.take(np.take(a, frames, axis=0), sub, axis=1))   # frames first: the cheaper gather
     scales = None if motion.scales is None else pick(motion.scales)
     rot, trans = pick(motion.rotations), pick(motion.translations)
+    bad = None
     if not (np.isfinite(rot.sum()) and np.isfinite(trans.sum())):
+        # A frame with a non-finite transform has no positions (a gap the features bridge;
+        # the QA's nan flag says where): computed as identity, then blanked.
+        bad = ~(np.isfinite(rot).all(axis=-1).all(axis=-1) & np.isfinite(trans).all(axis=-1).all(axis=-1))
         rot, trans = np.nan_to_num(rot), np.nan_to_num(trans)
-        rot[~np.any(rot, axis=-1)] = (1.0, 0.0, 0.0, 0.0)   # a non-finite frame: identity, QA says so
+        rot[~np.any(rot, axis=-1)] = (1.0, 0.0, 0.0, 0.0)
     pos, _ = forward_arrays(parents, rot, trans, scales)
+    if bad is not None:
+        pos[bad] = np.nan
     return pos
 
 
@@ -156,7 +162,9 @@ def _marker_points(markers, found: dict[str, list[int]]) -> np.ndarray:
     out = np.full((len(i0), len(CANONICAL), 3), np.nan)
     for point, idx in found.items():
         centre = _mean_present(p[:, idx])                   # [F, 3]; NaN where all missing
-        out[:, _P[point]] = centre[i0] * (1 - t[:, None]) + centre[np.minimum(i0 + 1, len(centre) - 1)] * t[:, None]
+        nxt = centre[np.minimum(i0 + 1, len(centre) - 1)]
+        # where a sample falls on a frame, that frame alone (a gap next to it stays out)
+        out[:, _P[point]] = np.where(t[:, None] > 0, centre[i0] * (1 - t[:, None]) + nxt * t[:, None], centre[i0])
     return out
 
 
@@ -190,6 +198,12 @@ def body_points(data, maps) -> BodyPoints | None:
 MEDIAN_STEP = 4                # lengths are medians over every 4th frame at 30 Hz (7.5 a second)
 
 
+def _sampled(pos: np.ndarray) -> np.ndarray:
+    """Every MEDIAN_STEP-th frame, or all of them when those miss most points (gaps)."""
+    sub = pos[::MEDIAN_STEP]
+    return sub if np.isfinite(sub).mean() > 0.5 else pos
+
+
 def _median(values: np.ndarray) -> float:
     """Median of the finite values (NaN when there are none)."""
     v = values[np.isfinite(values)]
@@ -199,7 +213,7 @@ def _median(values: np.ndarray) -> float:
 def _stature(pos: np.ndarray, up: int) -> float:
     """Median over frames of root-to-head plus the mean leg (hip-knee-foot) length; the
     head's height above the lower foot where the legs are not all there."""
-    pos = pos[::MEDIAN_STEP]
+    pos = _sampled(pos)
     g = lambda name: pos[:, _P[name]]   # noqa: E731
     dist = lambda a, b: length(g(a) - g(b))   # noqa: E731
     legs = 0.5 * (dist("lhip", "lknee") + dist("lknee", "lfoot") + dist("rhip", "rknee") + dist("rknee", "rfoot"))
@@ -245,7 +259,7 @@ def frame_features(body: BodyPoints) -> np.ndarray:
 def limb_lengths(body: BodyPoints) -> tuple[float, float]:
     """Arm (shoulder-elbow-hand) and leg (hip-knee-foot) lengths, the median over frames
     of both sides; a limb a clip lacks is estimated from the stature."""
-    pos = body.positions[::MEDIAN_STEP]
+    pos = _sampled(body.positions)
     g = lambda name: pos[:, _P[name]]   # noqa: E731
     dist = lambda a, b: length(g(a) - g(b))   # noqa: E731
     arm = _median(0.5 * (dist("lshoulder", "lelbow") + dist("lelbow", "lhand")

@@ -152,7 +152,7 @@ def check_motion(motion, body: BodyPoints | None = None) -> Report:
     names = list(motion.skeleton.names)
     rot, trans = motion.rotations, motion.translations
     finite = _finite_mask(rot, trans)
-    flags = [] if finite is None else _flags_of("nan", ~finite, names, "joint")
+    flags = [] if finite is None else _nan_flags(finite, names)
     if finite is not None:
         rot = np.where(finite[..., None], rot, (1.0, 0.0, 0.0, 0.0))
         trans = np.where(finite[..., None], trans, 0.0)
@@ -177,6 +177,13 @@ def check_motion(motion, body: BodyPoints | None = None) -> Report:
     if body is not None:
         flags += skating(body) + tpose
     return Report(flags)
+
+
+def _nan_flags(finite: np.ndarray, names: list[str]) -> list[Flag]:
+    """Non-finite frames: one flag for the body where every joint is, else one a joint."""
+    whole = ~finite.any(axis=1)
+    flags = _flags_of("nan", whole[:, None], [None], "joint")
+    return flags + _flags_of("nan", ~finite & ~whole[:, None], names, "joint")
 
 
 def _finite_mask(rot, trans) -> np.ndarray | None:
@@ -321,7 +328,7 @@ def skating(body: BodyPoints) -> list[Flag]:
     moving along the floor faster than SKATE_SPEED for SKATE_MIN_S while standing skates.
     Both feet at once: columns of [F, 2] arrays."""
     feet = body.positions[:, [_P["lfoot"], _P["rfoot"]]] / body.stature      # [F, 2, 3]
-    if len(feet) < 3 or not np.isfinite(feet).all():
+    if len(feet) < 3 or not np.isfinite(feet).any():
         return []
     up = body.up
     v = np.empty_like(feet)                                   # central differences, a frame a step
@@ -330,9 +337,10 @@ def skating(body: BodyPoints) -> list[Flag]:
     v *= RATE
     height = feet[..., up]
     k = len(height) // 50
-    floor = np.partition(height, k, axis=0)[k]                # each foot's 2nd percentile
+    floor = np.partition(np.where(np.isfinite(height), height, np.inf), k, axis=0)[k]   # 2nd percentile
     speed = length(v[..., [(up + 1) % 3, (up + 2) % 3]])
-    low = (height - floor < CONTACT_HEIGHT) & (np.abs(v[..., up]) < CONTACT_VSPEED) & (speed < CONTACT_MAX_SPEED)
+    with np.errstate(invalid="ignore"):      # a frame without the foot (a gap) is not standing
+        low = (height - floor < CONTACT_HEIGHT) & (np.abs(v[..., up]) < CONTACT_VSPEED) & (speed < CONTACT_MAX_SPEED)
     slide = _long_runs(low, int(round(CONTACT_MIN_S * RATE))) & (speed > SKATE_SPEED)
     flags = _flags_of("skate", slide, ["lfoot", "rfoot"], "joint", speed,
                       min_len=int(round(SKATE_MIN_S * RATE)), unit="_statures_per_s")
