@@ -202,3 +202,29 @@ def test_checks_have_no_loop_over_frames(corpus):
     # Calls grow a little with the joints that have a still moment somewhere (the checks
     # look at each such joint's runs once): a loop over 2,400 more frames would add thousands.
     assert_flat(lambda n: clip.slice(0, n), _check, small=300, large=2700, slack=300)
+
+
+def test_degenerate_clips_do_not_break_the_analysis(corpus):
+    """Empty, one-frame, all-missing, frozen-still and absurdly large clips: results, not
+    exceptions or numpy warnings."""
+    import warnings
+
+    from mocapterm.core.markers import Markers
+    from mocapterm.library.insight import analyse
+    take, markers = load("bvh/05_20-mb.bvh"), load("trc/MOTEK__ballet_reduced.trc")
+    cases = [take.slice(0, n) for n in (0, 1, 2, 16)] + [markers.slice(0, n) for n in (0, 1, 16)]
+    nan_take = take.slice(0, 200).copy()
+    nan_take.rotations[:] = np.nan
+    still = take.slice(0, 200).copy()
+    still.rotations[:], still.translations[:] = still.rotations[0], still.translations[0]
+    huge = take.slice(0, 100).copy()
+    huge.translations[:, 0] *= 1e9
+    gone = markers.copy()
+    gone.positions[:] = np.nan
+    cases += [nan_take, still, huge, gone, Markers(["a"], 100.0, np.zeros((50, 1, 3)))]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        rows = [analyse(c) for c in cases]
+    assert all(set(json.loads(r["qa"])[0]) >= {"kind", "start", "end"} for r in rows if r["qa"] != "[]")
+    assert rows[7]["qa_kinds"].split()[0] == "nan" and rows[7]["descriptor"] == ""
+    assert "teleport" in rows[9]["qa_kinds"] and "gap" in rows[10]["qa_kinds"]
