@@ -312,10 +312,11 @@ class Catalog:
         """(path, fps, frames, frames30, data) of every clip whose descriptor is fresh (its
         content hash is the clip's) and not empty, deleted clips left out."""
         from .descriptors import VERSION
-        return self.db.execute(
+        rows = self.db.execute(
             "SELECT c.path, c.fps, c.frames, d.frames30, d.data FROM clips c JOIN descriptors d "
             f"ON d.id = c.id WHERE c.deleted_at IS NULL AND {FRESH} AND d.version = ? "
             "AND d.data IS NOT NULL ORDER BY c.path", (VERSION,))
+        return ((from_db_path(p), *rest) for p, *rest in rows)
 
     def without_insight(self) -> list[str]:
         """Paths of readable clips (not deleted, no error) with no fresh descriptor or QA."""
@@ -324,7 +325,7 @@ class Catalog:
             "SELECT c.path FROM clips c LEFT JOIN descriptors d ON d.id = c.id WHERE c.deleted_at "
             f"IS NULL AND c.error IS NULL AND (d.id IS NULL OR NOT {FRESH} OR d.version != ?) "
             "ORDER BY c.path", (VERSION,))
-        return [p for (p,) in rows]
+        return [from_db_path(p) for (p,) in rows]
 
     def qa_of(self, clip_id: int) -> dict | None:
         """The QA of a clip ({"kinds", "gaps", "flags"}), None if it has none or it is stale."""
