@@ -131,8 +131,9 @@ def bench_scan(repeat: int) -> list[dict]:
 
 
 def bench_scan_archive(copies: int, repeat: int) -> list[dict]:
-    """`scan --validate` of the corpus copied ``copies`` times (hard links), end to end in
-    one process (walk, hash, read, analyse, record), with and without the analysis."""
+    """`scan --validate` of the corpus copied ``copies`` times (hard links), end to end with
+    one worker (walk, hash, read, analyse, record), with and without the analysis: CPU time
+    of this process and the workers it started."""
     from mocapterm.library import scan
     files = corpus_files()
     real_insight = probe_module._insight
@@ -151,9 +152,9 @@ def bench_scan_archive(copies: int, repeat: int) -> list[dict]:
             shutil.rmtree(root / ".mocapterm", ignore_errors=True)
             probe_module._insight = real_insight if with_insight else (lambda data, maps=None: {})
             try:
-                t = time.process_time()
+                t = _cpu_with_children()
                 scan(root, validate=True, workers=1)
-                return time.process_time() - t
+                return _cpu_with_children() - t
             finally:
                 probe_module._insight = real_insight
 
@@ -162,9 +163,16 @@ def bench_scan_archive(copies: int, repeat: int) -> list[dict]:
             for flag in (False, True):
                 times[flag].append(run(flag))
     base, full = min(times[False]), min(times[True])
-    return [{"what": f"scan --validate end to end, {copies * len(files)} files (CPU time, one process)",
+    return [{"what": f"scan --validate end to end, {copies * len(files)} files (CPU time, workers=1: in process)",
              "mocapterm": f"{full:.2f} s with descriptors and QA", "baseline": f"{base:.2f} s without",
              "ratio": f"+{(full / base - 1) * 100:.0f}%", "note": "walk, hash, read, record"}]
+
+
+def _cpu_with_children() -> float:
+    """CPU seconds of this process and of its finished children (the scan's workers)."""
+    import resource
+    me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
 
 
 def _timed(fn) -> float:
