@@ -188,7 +188,7 @@ def body_points(data, maps) -> BodyPoints | None:
         return None
     map_name, found = chosen
     pos = _marker_points(data, found) if is_markers else _skeleton_points(data, found)
-    up = "xyz".index(data.up_axis if is_markers else data.skeleton.up_axis)
+    up = _up_axis(pos, "xyz".index(data.up_axis if is_markers else data.skeleton.up_axis))
     stature = _stature(pos, up)
     if not (np.isfinite(stature) and stature > 0):
         return None
@@ -196,6 +196,23 @@ def body_points(data, maps) -> BodyPoints | None:
 
 
 MEDIAN_STEP = 4                # lengths are medians over every 4th frame at 30 Hz (7.5 a second)
+
+
+def _up_axis(pos: np.ndarray, declared: int) -> int:
+    """The axis the body stands along: the declared one, unless the feet-to-head line
+    clearly points up another axis (a Z-up take written to a format that says Y-up, as a
+    3ds Max scene exported to BVH is)."""
+    with np.errstate(invalid="ignore"):
+        rise = pos[:, _P["head"]] - 0.5 * (pos[:, _P["lfoot"]] + pos[:, _P["rfoot"]])
+    rise = rise[np.isfinite(rise).all(axis=-1)]
+    if len(rise) == 0:
+        return declared
+    mean = rise.mean(axis=0)
+    best = int(np.argmax(np.abs(mean)))
+    others = np.delete(np.abs(mean), best)
+    if best != declared and mean[best] > 0 and mean[best] > 2.0 * others.max():
+        return best
+    return declared
 
 
 def _sampled(pos: np.ndarray) -> np.ndarray:
