@@ -117,3 +117,18 @@ def _cell_by_cell(buf: bytes, start: int, delim: bytes, columns: int):
             at += len(cell) + 1
         out.append(row + [np.nan] * (columns - len(row)))
     return np.array(out, dtype=np.float64).reshape(-1, columns), -1
+
+
+class LineIndex:
+    """Byte offset -> line number (from 1) in any order, each in O(log lines): the newlines
+    are found once, with numpy, on the first question (a reader that counts from the start
+    for every block it reports on is quadratic in its blocks)."""
+
+    def __init__(self, buf: bytes):
+        self.buf = buf
+        self._newlines: np.ndarray | None = None
+
+    def __call__(self, offset: int) -> int:
+        if self._newlines is None:
+            self._newlines = np.flatnonzero(np.frombuffer(self.buf, np.uint8) == 10)
+        return int(np.searchsorted(self._newlines, offset, side="left")) + 1

@@ -40,13 +40,14 @@ from ..core.skeleton import Skeleton
 from ..errors import FormatError, MocaptermWarning
 from ..info import ClipInfo
 from ..plugins import hookimpl
-from ..textnum import parse_floats
+from ..textnum import LineIndex, parse_floats
 from .base import FormatPlugin
+from .limits import check_rate, check_samples
 from .naming import unique_names
 
 SIGNATURE = b"*3DSMAX_ASCIIEXPORT"
 NODE_BLOCKS = (b"GEOMOBJECT", b"HELPEROBJECT", b"CAMERAOBJECT", b"LIGHTOBJECT", b"SHAPEOBJECT")
-MAX_SAMPLES = 50_000_000          # frames x joints a file may make us allocate
+_MAX_CONDITION = 1e12             # a NODE_TM further from invertible is refused
 _SCALE_TOLERANCE = 1e-3           # ASE prints 4 decimals: |scale - 1| below this is 1
 _KEYWORD = re.compile(rb"\*([A-Z0-9_]+)")
 _CONTROL_WORD = re.compile(rb"\*CONTROL_[A-Z0-9_]+")
@@ -72,7 +73,7 @@ _SPLINES = (b"TCB", b"BEZIER")
 
 # --- blocks ------------------------------------------------------------------------------
 
-@dataclass
+@dataclass(slots=True)       # one a brace: a file may hold millions
 class _Block:
     keyword: bytes
     start: int                    # offset of '{'
@@ -80,10 +81,12 @@ class _Block:
     children: list = field(default_factory=list)
 
     def direct_text(self, raw: bytes) -> bytes:
-        """The block's own lines, without its sub-blocks."""
+        """The block's own lines, without its sub-blocks (each search bounded by the
+        previous sub-block: many blocks on one line cost no more than many lines)."""
         parts, pos = [], self.start + 1
         for c in self.children:
-            parts.append(raw[pos:_line_start(raw, c.start)])
+            line_end = raw.rfind(b"\n", pos, c.start)     # the end of the line before c's
+            parts.append(raw[pos:line_end + 1] if line_end >= 0 else b"")
             pos = c.end + 1
         parts.append(raw[pos:self.end])
         return b"\n".join(parts)
@@ -92,26 +95,8 @@ class _Block:
         return next((c for c in self.children if c.keyword == keyword), None)
 
 
-def _line_start(raw: bytes, pos: int) -> int:
-    return raw.rfind(b"\n", 0, pos) + 1
-
-
 def _line_of(raw: bytes, pos: int) -> int:
     return raw.count(b"\n", 0, pos) + 1
-
-
-class _Lines:
-    """Lines of offsets asked in increasing order, counted forward (one pass in all)."""
-
-    def __init__(self, raw: bytes):
-        self.raw, self.at, self.line = raw, 0, 1
-
-    def __call__(self, pos: int) -> int:
-        if pos < self.at:
-            return _line_of(self.raw, pos)
-        self.line += self.raw.count(b"\n", self.at, pos)
-        self.at = pos
-        return self.line
 
 
 def _braces(raw: bytes):
@@ -140,12 +125,16 @@ def _braces(raw: bytes):
 
 
 def _blocks(raw: bytes, path) -> list[_Block]:
-    """The tree of '{...}' blocks (braces inside quoted strings ignored), top level first."""
+    """The tree of '{...}' blocks (braces inside quoted strings ignored), top level first.
+    A block's keyword is the first on its line after the brace before it; the line start
+    is found by a search back to that brace only, so the whole pass is linear."""
     top: list[_Block] = []
     stack: list[_Block] = []
+    after = 0                     # just past the previous brace
     for at, tok in _braces(raw):
         if tok == b"{":
-            head = raw[_line_start(raw, at):at]
+            newline = raw.rfind(b"\n", after, at)
+            head = raw[newline + 1 if newline >= 0 else after:at]
             kw = _KEYWORD.search(head)
             block = _Block(kw.group(1) if kw else b"", at, -1)
             (stack[-1].children if stack else top).append(block)
@@ -154,6 +143,7 @@ def _blocks(raw: bytes, path) -> list[_Block]:
             if not stack:
                 raise FormatError(path, "unbalanced '}'", line=_line_of(raw, at))
             stack.pop().end = at
+        after = at + 1
     if stack:
         raise FormatError(path, f"the *{stack[-1].keyword.decode()} block opened here is not "
                                 "closed, expected '}'", line=_line_of(raw, stack[-1].start))
@@ -168,6 +158,7 @@ class _Scene:
     last: int
     fps: float
     ticks: int
+    at: int = 0                   # offset of the *SCENE block
 
     @property
     def n_frames(self) -> int:
@@ -199,11 +190,12 @@ def _scene(raw: bytes, top: list[_Block], path) -> _Scene:
             raise FormatError(path, f"expected a {'whole ' if whole else ''}number after *{k} "
                                     "in the *SCENE block", line=line)
     scene = _Scene(int(values["SCENE_FIRSTFRAME"]), int(values["SCENE_LASTFRAME"]),
-                   values["SCENE_FRAMESPEED"], int(values["SCENE_TICKSPERFRAME"]))
+                   values["SCENE_FRAMESPEED"], int(values["SCENE_TICKSPERFRAME"]), block.start)
     if scene.fps <= 0 or scene.ticks <= 0 or scene.n_frames < 1:
         raise FormatError(path, f"expected a positive frame rate, ticks per frame and frame "
                                 f"range, found {scene.fps:g} fps, {scene.ticks} ticks, frames "
                                 f"{scene.first}..{scene.last}", line=line)
+    check_rate(path, scene.fps, "*SCENE_FRAMESPEED", line=line)
     return scene
 
 
@@ -247,20 +239,29 @@ def _matrix(raw: bytes, tm: _Block, path) -> np.ndarray:
     world = np.eye(4)
     world[:3, :3] = np.array(rows[:3]).T       # rows are the node's axes: columns here
     world[:3, 3] = rows[3]
+    if not np.linalg.cond(world[:3, :3]) < _MAX_CONDITION:     # local = parent^-1 world
+        raise FormatError(path, "this *NODE_TM's axes (TM_ROW0..2) are singular (a zero "
+                                "scale?), expected an invertible transform", line=_line_of(raw, tm.start))
     return world
 
 
 def _object_blocks(blocks: list[_Block]):
-    for b in blocks:
-        if b.keyword in NODE_BLOCKS:
+    """The node blocks, in file order, inside GROUPs too (an explicit stack: groups nested
+    thousands deep must not exhaust the interpreter's recursion)."""
+    stack = [iter(blocks)]
+    while stack:
+        b = next(stack[-1], None)
+        if b is None:
+            stack.pop()
+        elif b.keyword in NODE_BLOCKS:
             yield b
         elif b.keyword == b"GROUP":
-            yield from _object_blocks(b.children)
+            stack.append(iter(b.children))
 
 
 def _nodes(raw: bytes, top: list[_Block], path, with_tracks: bool = True) -> list[_Node]:
     nodes: list[_Node] = []
-    line_of = _Lines(raw)
+    line_of = LineIndex(raw)
     for obj in _object_blocks(top):
         own = obj.direct_text(raw)
         name = _quoted(own, b"NODE_NAME")
@@ -279,7 +280,7 @@ def _nodes(raw: bytes, top: list[_Block], path, with_tracks: bool = True) -> lis
                          _matrix(raw, tm, path), line_of(obj.start))
             anim = anims.get(name if i == 0 else tm_name)
             if anim is not None:
-                node.tracks = _tracks(raw, anim, path) if with_tracks else {
+                node.tracks = _tracks(raw, anim, path, line_of) if with_tracks else {
                     _TRACKS[c.keyword][0]: None for c in anim.children if c.keyword in _TRACKS}
             nodes.append(node)
     if not nodes:
@@ -288,7 +289,7 @@ def _nodes(raw: bytes, top: list[_Block], path, with_tracks: bool = True) -> lis
     return nodes
 
 
-def _tracks(raw: bytes, anim: _Block, path) -> dict:
+def _tracks(raw: bytes, anim: _Block, path, line_of: LineIndex) -> dict:
     out = {}
     for c in anim.children:
         spec = _TRACKS.get(c.keyword)
@@ -300,20 +301,20 @@ def _tracks(raw: bytes, anim: _Block, path) -> dict:
             continue
         kind, sampled, width, relative = spec
         if any(s in c.keyword for s in _SPLINES):
-            warnings.warn(f"{path}: line {_line_of(raw, c.start)}: *{c.keyword.decode()} keys "
+            warnings.warn(f"{path}: line {line_of(c.start)}: *{c.keyword.decode()} keys "
                           "read with linear interpolation (tangents and TCB ignored)",
                           MocaptermWarning, stacklevel=4)
-        track = _track_values(raw, c, width, sampled, relative, path)
+        track = _track_values(raw, c, width, sampled, relative, path, line_of(c.start))
         if len(track.ticks):                 # an empty track leaves the NODE_TM value
             out[kind] = track
     return out
 
 
 def _track_values(raw: bytes, block: _Block, width: int, sampled: bool, relative: bool,
-                  path) -> _Track:
+                  path, line: int) -> _Track:
+    """The block's rows of numbers (`line`: where the block starts)."""
     body = _CONTROL_WORD.sub(b"", raw[block.start + 1:block.end])
     values, rows, cols, err = parse_floats(body)
-    line = _line_of(raw, block.start)
     if err >= 0:
         tok = body[err:err + 30].split()[0].decode("latin-1") if body[err:err + 30].split() else ""
         raise FormatError(path, f"expected numbers in *{block.keyword.decode()}, found {tok!r}",
@@ -445,9 +446,6 @@ def _motion(nodes: list[_Node], parents: np.ndarray, scene: _Scene, version: int
                      np.linalg.inv(world[np.maximum(parents, 0)]) @ world, world)
     t0, q0, s0 = _decompose(local)
     n_frames, n_joints = scene.n_frames, len(nodes)
-    if n_frames * n_joints > MAX_SAMPLES:
-        raise FormatError(path, f"the scene declares {n_frames} frames of {n_joints} nodes, "
-                                f"more than the {MAX_SAMPLES} samples read at most", line=2)
     at = (scene.first + np.arange(n_frames)) * float(scene.ticks)
     step = _sample_step(nodes, scene)
     rot = np.broadcast_to(q0, (n_frames, n_joints, 4)).copy()
@@ -505,6 +503,8 @@ def _parse(path, with_tracks: bool = True):
     top = _blocks(raw, path)
     scene = _scene(raw, top, path)
     nodes, parents = _ordered(_nodes(raw, top, path, with_tracks), path)
+    # Checked here, for read_info too: a scene whose frames x nodes its file cannot hold.
+    check_samples(path, scene.n_frames, len(nodes), len(raw), line=_line_of(raw, scene.at))
     return raw, scene, nodes, parents, version
 
 

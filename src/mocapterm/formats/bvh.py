@@ -16,6 +16,7 @@ from __future__ import annotations
 import os
 import re
 import warnings
+from array import array
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -29,6 +30,7 @@ from ..info import ClipInfo
 from ..plugins import hookimpl
 from ..textnum import parse_floats
 from .base import FormatPlugin
+from .limits import check_rate, check_samples
 
 try:
     from .._speedups import bvh_frames as _c_frames
@@ -45,51 +47,65 @@ _INFO_CHUNK = 1 << 16
 
 @dataclass
 class _Hierarchy:
+    """The joints read so far; offsets and parents in flat arrays (a large hierarchy costs
+    a few times its text, not a Python object a number)."""
     names: list = field(default_factory=list)
-    parents: list = field(default_factory=list)
-    offsets: list = field(default_factory=list)
+    parents: array = field(default_factory=lambda: array("q"))
+    offsets: array = field(default_factory=lambda: array("d"))      # x, y, z a joint
     channels: list = field(default_factory=list)
     end_sites: dict = field(default_factory=dict)
 
+    def add(self, name: str, parent: int) -> int:
+        self.names.append(name)
+        self.parents.append(parent)
+        self.offsets.extend((0.0, 0.0, 0.0))
+        self.channels.append(())
+        return len(self.names) - 1
+
+    def offset(self, j: int) -> tuple:
+        return tuple(self.offsets[3 * j:3 * j + 3])
+
+    def drop_last(self) -> None:
+        for lst in (self.names, self.parents, self.channels):
+            lst.pop()
+        del self.offsets[-3:]
+
 
 class _Tokens:
-    """Tokens of the hierarchy with their byte offsets; line numbers computed on demand."""
+    """Tokens of the hierarchy, found one at a time (a list of every token of a large
+    hierarchy would take 25 times the file), with the offset of the last one taken; line
+    numbers are counted only for an error."""
 
-    def __init__(self, text: bytes, path):
-        self.text = text
-        self.path = path
-        self.items = [(m.group(), m.start()) for m in _TOKEN.finditer(text)]
-        self.i = 0
+    def __init__(self, text: bytes, path, end: int):
+        self.text, self.path, self.end = text, path, end
+        self._matches = _TOKEN.finditer(text, 0, end)
+        self._ahead = next(self._matches, None)
+        self.last = end            # offset of the last token taken (none yet: the end)
 
     def line_of(self, offset: int) -> int:
         return self.text.count(b"\n", 0, offset) + 1
 
     def error(self, message: str, at: int | None = None):
-        if at is None:
-            at = self.items[self.i - 1][1] if 0 < self.i <= len(self.items) else len(self.text)
-        return FormatError(self.path, message, line=self.line_of(at))
+        return FormatError(self.path, message, line=self.line_of(self.last if at is None else at))
 
     def next(self, expected: str) -> bytes:
-        if self.i >= len(self.items):
-            raise self.error(f"unexpected end of hierarchy, expected {expected}", len(self.text))
-        tok = self.items[self.i][0]
-        self.i += 1
-        return tok
+        m = self._ahead
+        if m is None:
+            raise self.error(f"unexpected end of hierarchy, expected {expected}", self.end)
+        self.last = m.start()
+        self._ahead = next(self._matches, None)
+        return m.group()
 
     def peek(self) -> bytes | None:
-        return self.items[self.i][0] if self.i < len(self.items) else None
+        return self._ahead.group() if self._ahead is not None else None
 
     def rest_of_line(self) -> list[bytes]:
         """The tokens left on the current line (for joint names with spaces)."""
-        if self.i == 0:
-            return []
-        start = self.items[self.i - 1][1]
-        end = self.text.find(b"\n", start)
-        end = len(self.text) if end < 0 else end
+        end = self.text.find(b"\n", self.last, self.end)
+        end = self.end if end < 0 else end
         out = []
-        while self.i < len(self.items) and self.items[self.i][1] < end and self.items[self.i][0] != b"{":
-            out.append(self.items[self.i][0])
-            self.i += 1
+        while self._ahead is not None and self._ahead.start() < end and self._ahead.group() != b"{":
+            out.append(self.next("a joint name"))
         return out
 
     def number(self, what: str) -> float:
@@ -110,16 +126,21 @@ def _show(tok: bytes) -> str:
     return "'" + s + ("..." if len(tok) > 40 else "") + "'"
 
 
-def _parse_hierarchy(text: bytes, path) -> _Hierarchy:
-    tk = _Tokens(text, path)
+def _parse_hierarchy(text: bytes, path, end: int | None = None) -> _Hierarchy:
+    """The hierarchy in text[:end] (no copy of a large one is made)."""
+    end = len(text) if end is None else end
+    tk = _Tokens(text, path, end)
     first = tk.next("HIERARCHY")
     if first.upper() != b"HIERARCHY":
         raise tk.error(f"expected HIERARCHY at the start of the file, found {_show(first)}")
     h = _Hierarchy()
     stack: list[int] = []          # open blocks: joint index, or -1 - parent for an End Site
     site_joints: set[int] = set()  # "JOINT Site" blocks, read as End Sites if they are leaves
-    has_offset: set = set()
+    has_offset = bytearray()        # a flag a joint
+    layouts: dict = {}              # one tuple a channel layout, shared by its joints
+    taken: set = set()             # the names so far (a list scan would be quadratic)
     sites_read = 0
+    joint_roots = 0
     while tk.peek() is not None:
         tok = tk.next("a keyword")
         if tok != b"}":
@@ -130,24 +151,24 @@ def _parse_hierarchy(text: bytes, path) -> _Hierarchy:
             if tok == b"ROOT" and stack:
                 raise tk.error("ROOT inside another joint, expected JOINT")
             if tok == b"JOINT" and not stack:
-                warnings.warn(f"{path}: line {tk.line_of(tk.items[tk.i - 1][1])}: JOINT used for "
-                              "a root, read as ROOT", MocaptermWarning, stacklevel=2)
+                joint_roots += 1
+                if joint_roots == 1:      # once: each line number is a count from the start
+                    warnings.warn(f"{path}: line {tk.line_of(tk.last)}: JOINT used for a root, "
+                                  "read as ROOT", MocaptermWarning, stacklevel=2)
             name_toks = tk.rest_of_line()
             if not name_toks:
                 raise tk.error(f"expected a joint name after {tok.decode()}")
             name = b" ".join(name_toks).decode("utf-8", "replace")
             if tk.next("'{'") != b"{":
                 raise tk.error(f"expected '{{' after joint {name!r}")
-            if name in h.names:
+            if name in taken:
                 if name == "Site":
                     name = f"Site.{len(h.names)}"
-                else:
+                if name in taken:
                     raise tk.error(f"joint name {name!r} is used twice")
-            h.names.append(name)
-            h.parents.append(stack[-1] if stack else -1)
-            h.offsets.append((0.0, 0.0, 0.0))
-            h.channels.append(())
-            j = len(h.names) - 1
+            taken.add(name)
+            j = h.add(name, stack[-1] if stack else -1)
+            has_offset.append(0)
             if tok == b"JOINT" and name.split(".")[0] == "Site" and stack:
                 site_joints.add(j)
             stack.append(j)
@@ -165,10 +186,10 @@ def _parse_hierarchy(text: bytes, path) -> _Hierarchy:
             off = (tk.number("an OFFSET x"), tk.number("an OFFSET y"), tk.number("an OFFSET z"))
             top = stack[-1]
             if top >= 0:
-                h.offsets[top] = off
+                h.offsets[3 * top:3 * top + 3] = array("d", off)
+                has_offset[top] = 1
             else:
                 h.end_sites[-1 - top] = off
-            has_offset.add(top)
         elif tok == b"CHANNELS":
             if not stack:
                 raise tk.error("CHANNELS outside a joint")
@@ -188,28 +209,29 @@ def _parse_hierarchy(text: bytes, path) -> _Hierarchy:
                 if names:
                     raise tk.error("an End Site cannot have channels")
             else:
-                h.channels[stack[-1]] = tuple(names)
+                h.channels[stack[-1]] = layouts.setdefault(tuple(names), tuple(names))
         elif tok == b"}":
             if not stack:
                 raise tk.error("unbalanced '}'")
             top = stack.pop()
-            if top >= 0 and top not in has_offset:
+            if top >= 0 and not has_offset[top]:
                 raise tk.error(f"joint {h.names[top]!r} has no OFFSET")
             if top in site_joints and not h.channels[top] and top == len(h.names) - 1:
                 sites_read += 1
-                h.end_sites[h.parents[top]] = h.offsets[top]
-                for lst in (h.names, h.parents, h.offsets, h.channels):
-                    lst.pop()
+                h.end_sites[h.parents[top]] = h.offset(top)
+                taken.discard(h.names[top])
+                h.drop_last()
+                has_offset.pop()
         else:
             raise tk.error(f"unexpected {_show(tok)}, expected ROOT, JOINT, End Site, OFFSET, "
                            "CHANNELS or '}'")
     if stack:
-        raise tk.error("missing '}' at the end of the hierarchy", len(text))
+        raise tk.error("missing '}' at the end of the hierarchy", end)
     if sites_read:
         warnings.warn(f"{path}: {sites_read} leaf 'JOINT Site' blocks with no channels read as "
                       "End Sites", MocaptermWarning, stacklevel=2)
     if not h.names:
-        raise tk.error("the hierarchy has no joints", len(text))
+        raise tk.error("the hierarchy has no joints", end)
     return h
 
 
@@ -247,7 +269,20 @@ def _parse_motion_header(raw: bytes, start: int, path) -> tuple[int, float, int]
     except ValueError:
         raise FormatError(path, f"expected a positive frame time, found {_show(m.group(2))}",
                           line=line + 1) from None
+    check_rate(path, 1.0 / dt, f"the frame time {_show(m.group(2))}", line=line + 1)
     return frames, dt, m.end()
+
+
+def _check_samples(path, frames: int, h: _Hierarchy, size: int, data_start: int, line: int) -> None:
+    """Refuse a motion too large for its file before allocating it: the rows the data can
+    hold (a number takes two bytes), or the header's count if fewer, times the joints."""
+    n_channels = sum(len(c) for c in h.channels)
+    rows = min(frames, (size - data_start) // (2 * n_channels) + 1) if n_channels else 0
+    check_samples(path, rows, len(h.names), size, line=line)
+
+
+def _line_of(raw: bytes, offset: int) -> int:
+    return raw.count(b"\n", 0, offset) + 1
 
 
 def fps_of(frame_time: float) -> float:
@@ -259,7 +294,7 @@ def fps_of(frame_time: float) -> float:
 
 
 def _skeleton(h: _Hierarchy, meta=None) -> Skeleton:
-    sk = Skeleton(h.names, h.parents, np.array(h.offsets, float).reshape(-1, 3), h.end_sites,
+    sk = Skeleton(h.names, np.array(h.parents, np.intp), np.array(h.offsets, np.float64).reshape(-1, 3), h.end_sites,
                   units="unknown", up_axis="y", meta=meta or {})
     sk.units = _units.infer_from_height(sk.rest_height())
     sk.meta["units_inferred"] = True
@@ -313,25 +348,26 @@ class _Layout:
     rot_cols: np.ndarray  # [J, 3] column of the k-th angle in that order, -1: not animated
     pos_cols: np.ndarray  # [J, 3] column of Xposition, Yposition, Zposition, -1: the OFFSET
     n_channels: int
-
-    @property
-    def axes(self) -> np.ndarray:
-        """[J, 3] each order as axis numbers (X 0, Y 1, Z 2), for the C accelerator."""
-        return np.array([["XYZ".index(a) for a in o] for o in self.orders], dtype=np.int64).reshape(-1, 3)
+    axes: np.ndarray      # [J, 3] each order as axis numbers (X 0, Y 1, Z 2), for the C accelerator
 
     @classmethod
     def of(cls, channels: list) -> "_Layout":
-        orders, rot, pos = [], [], []
-        col = 0
-        for chans in channels:
-            cols = {c: col + k for k, c in enumerate(chans)}
-            col += len(chans)
-            order = rotation_order(chans)
-            orders.append(order)
-            rot.append([cols.get(f"{a}rotation", -1) for a in order])
-            pos.append([cols.get(c, -1) for c in POSITION_CHANNELS])
-        as_array = lambda a: np.array(a, dtype=np.int64).reshape(-1, 3)  # noqa: E731
-        return cls(orders, as_array(rot), as_array(pos), col)
+        """Worked out once a distinct channel list (a file has a handful), then gathered
+        for every joint with numpy: a large hierarchy costs no Python lists a joint."""
+        kinds: dict = {}
+        kind = np.fromiter((kinds.setdefault(c, len(kinds)) for c in channels), np.intp, len(channels))
+        distinct = list(kinds)
+        orders = [rotation_order(c) for c in distinct]
+        rel_rot = np.array([[c.index(f"{a}rotation") if f"{a}rotation" in c else -1 for a in o]
+                            for c, o in zip(distinct, orders)], np.int64).reshape(-1, 3)
+        rel_pos = np.array([[c.index(p) if p in c else -1 for p in POSITION_CHANNELS]
+                            for c in distinct], np.int64).reshape(-1, 3)
+        axes = np.array([["XYZ".index(a) for a in o] for o in orders], np.int64).reshape(-1, 3)
+        widths = np.array([len(c) for c in distinct], np.int64)[kind]
+        start = (np.cumsum(widths) - widths)[:, None]
+        at = lambda rel: np.where(rel[kind] >= 0, start + rel[kind], -1)  # noqa: E731
+        return cls([orders[k] for k in kind], at(rel_rot), at(rel_pos), int(widths.sum()),
+                   np.ascontiguousarray(axes[kind]))
 
 
 def _motion_arrays(raw: bytes, data_start: int, frames: int, layout: _Layout, offsets: np.ndarray,
@@ -343,6 +379,7 @@ def _motion_arrays(raw: bytes, data_start: int, frames: int, layout: _Layout, of
         if arrays is not None:
             return arrays
     values = _parse_values(raw, data_start, layout.n_channels, path, use_c)
+    check_samples(path, values.shape[0], len(layout.orders), len(raw), line=_line_of(raw, data_start))
     convert = _channels_c if (_c_euler is not None and use_c is not False) else _channels_numpy
     return convert(values, layout, offsets)
 
@@ -410,8 +447,9 @@ def read_bvh(path: str | os.PathLike, *, use_c: bool | None = None) -> Motion:
     """The file as a Motion; use_c=False keeps to numpy (what runs without the accelerator)."""
     raw = _read_bytes(path)
     hstart, hend = _split_motion(raw, path)
-    h = _parse_hierarchy(raw[:hstart], path)
+    h = _parse_hierarchy(raw, path, hstart)
     frames, dt, data_start = _parse_motion_header(raw, hend, path)
+    _check_samples(path, frames, h, len(raw), data_start, _line_of(raw, hend) + 1)
     sk = _skeleton(h)
     try:
         hint, rot, trans = _motion_arrays(raw, data_start, frames, _Layout.of(h.channels), sk.offsets, path, use_c)
@@ -446,11 +484,12 @@ def read_bvh_info(path: str | os.PathLike) -> ClipInfo:
             if not more:
                 break
             raw += more
-    if raw.startswith(b"\xef\xbb\xbf"):
-        raw = raw[3:]
+    bom = 3 if raw.startswith(b"\xef\xbb\xbf") else 0
+    raw = raw[bom:]
     hstart, hend = _split_motion(raw, path)
-    h = _parse_hierarchy(raw[:hstart], path)
+    h = _parse_hierarchy(raw, path, hstart)
     frames, dt, data_start = _parse_motion_header(raw, hend, path)
+    _check_samples(path, frames, h, size - bom, data_start, _line_of(raw, hend) + 1)
     n_channels = sum(len(c) for c in h.channels)
     # A frame takes at least two bytes a channel ("0 "): a header that claims more frames
     # than the file can hold is wrong, so count the rows instead (only such files pay).
