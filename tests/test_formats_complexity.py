@@ -6,6 +6,8 @@ import warnings
 
 import numpy as np
 
+from mocapterm.core import quat
+
 from mocapterm.core.markers import Markers
 from mocapterm.formats.asfamc import read_amc
 from mocapterm.formats.ase import read_ase
@@ -71,5 +73,9 @@ def test_amc(corpus, tmp_path):
     raw = (corpus / "asfamc" / "backflip.amc").read_text()
     head, body = raw.split(":DEGREES\n", 1)
     asf = corpus / "asfamc" / "backflip.asf"
+    # Euler angles become quaternions in cache-sized blocks (quat._BLOCK angle triples, a
+    # dozen calls each): a loop over blocks of frames x joints, not over frames.
+    samples = read_amc(corpus / "asfamc" / "backflip.amc", asf).rotations.shape[:2]
+    blocks = 16 * samples[0] * samples[1] // quat._BLOCK + 1
     flat(tmp_path, lambda p, n: p.write_text(head + ":DEGREES\n" + body * n),
-         lambda p: read_amc(p, asf))
+         lambda p: read_amc(p, asf), slack=40 + 12 * blocks)

@@ -31,12 +31,13 @@ from ..info import ClipInfo
 from ..plugins import hookimpl
 from . import sjson
 from .base import FormatPlugin
+from .limits import check_rate, check_samples
 
 KNOWN_VERSIONS = range(1, 6)
 DEFAULT_VERTEX_DISTANCE_CM = 3.0
 # A clip's samples must be backed by its bytes; static clips (no tracks) may declare up to
 # this many bone-samples without data.
-_MAX_UNBACKED_ELEMENTS = 1_000_000
+_MAX_QUATERNION_NORM = 1e6      # rows further from unit length are no rotations
 _TRACKS = (("rotations", 4), ("translations", 3), ("scales", 3))
 
 
@@ -103,6 +104,9 @@ def _header(doc: sjson.SObject, path):
     version = doc.get("version")
     if not isinstance(version, float):
         raise _fail(path, "expected 'version = N' at the start of an ACL clip", doc.line)
+    if not (math.isfinite(version) and version == int(version) and 1 <= version <= 1000):
+        raise _fail(path, f"expected a whole version number from 1, found {version:g}",
+                    doc.line_of("version"))
     if int(version) not in KNOWN_VERSIONS:
         warnings.warn(f"{path}: ACL clip version {version:g} is newer than the versions known "
                       f"(1-{KNOWN_VERSIONS[-1]}); reading it as the latest", MocaptermWarning, stacklevel=3)
@@ -113,6 +117,7 @@ def _header(doc: sjson.SObject, path):
     rate = clip.get("sample_rate")
     if not isinstance(rate, float) or not np.isfinite(rate) or rate <= 0:
         raise _fail(path, f"expected a positive sample_rate, found {rate!r}", clip.line_of("sample_rate"))
+    check_rate(path, rate, "sample_rate", line=clip.line_of("sample_rate"))
     return int(version), clip, n, float(rate)
 
 
@@ -180,6 +185,10 @@ def _tracks(doc: sjson.SObject, index: dict[str, int], n: int, path):
                 norm = np.linalg.norm(q, axis=-1, keepdims=True)
                 if np.any(norm < 1e-6):
                     raise _fail(path, f"a rotation of {name!r} is not a quaternion (length 0)", t.line_of(key))
+                if not np.isfinite(norm).all() or np.any(norm > _MAX_QUATERNION_NORM):
+                    row = int(np.argmax(~(norm[:, 0] <= _MAX_QUATERNION_NORM)))
+                    raise _fail(path, f"sample {row} of the rotations of {name!r} is no rotation "
+                                      f"(length {norm[row, 0]:g}, expected 1)", t.line_of(key))
                 # Unit to float precision as written: kept bit for bit (round trips exactly).
                 rot[:, b] = np.where(np.abs(norm - 1.0) > 1e-6, q / norm, q)
             elif key == "translations":
@@ -196,9 +205,7 @@ def parse_clip(raw: bytes, path, *, frames: bool = True):
     doc = sjson.parse(raw, path)
     version, clip, n, rate = _header(doc, path)
     names, parents, vdist, bind = _bones(doc, path)
-    if n * len(names) > max(_MAX_UNBACKED_ELEMENTS, 16 * len(raw)):
-        raise _fail(path, f"num_samples = {n} for {len(names)} bones is more than the file's "
-                          f"{len(raw)} bytes can hold", clip.line_of("num_samples"))
+    check_samples(path, n, len(names), len(raw), line=clip.line_of("num_samples"))
     tracks = _tracks(doc, {nm: i for i, nm in enumerate(names)}, n, path) if frames else None
     return version, clip, n, rate, (names, parents, vdist, bind), tracks
 
@@ -241,9 +248,7 @@ def read_acl_info(path) -> ClipInfo:
     doc = sjson.parse(raw, path, lazy_rows=True)
     _version, clip, n, rate = _header(doc, path)
     names, parents, vdist, bind = _bones(doc, path)
-    if n * len(names) > max(_MAX_UNBACKED_ELEMENTS, 16 * len(raw)):
-        raise _fail(path, f"num_samples = {n} for {len(names)} bones is more than the file's "
-                          f"{len(raw)} bytes can hold", clip.line_of("num_samples"))
+    check_samples(path, n, len(names), len(raw), line=clip.line_of("num_samples"))
     _warn_additive(clip, path)
     offsets, moving = _translation_summary(doc, {nm: i for i, nm in enumerate(names)}, n, path)
     moving[parents < 0] = True

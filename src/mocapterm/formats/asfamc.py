@@ -42,6 +42,7 @@ from .base import FormatPlugin
 DEFAULT_FPS = 120.0
 CMU_LENGTH = 0.45
 MAX_FRAMES = 10_000_000
+MAX_VALUE = 1e12      # an ASF or AMC number beyond this is no length or angle: refused
 _ROT_DOFS = ("rx", "ry", "rz")
 _ROOT_CHANNELS = {"tx": "Xposition", "ty": "Yposition", "tz": "Zposition",
                   "rx": "Xrotation", "ry": "Yrotation", "rz": "Zrotation"}
@@ -96,6 +97,9 @@ def _floats(toks: list[str], n: int, what: str, path, line: int) -> np.ndarray:
         v = np.zeros(0)
     if v.shape != (n,) or not np.isfinite(v).all():
         raise FormatError(path, f"expected {n} numbers after {what}", line=line)
+    if (np.abs(v) > MAX_VALUE).any():
+        raise FormatError(path, f"expected numbers of at most {MAX_VALUE:g} after {what}, "
+                                f"found {np.abs(v).max():g}", line=line)
     return v
 
 
@@ -150,8 +154,9 @@ def parse_asf(path: str | os.PathLike) -> _ASF:
 def _units_line(asf: _ASF, key: str, toks, path, line):
     if key == "length":
         asf.length_unit = float(_floats(toks[1:], 1, "length", path, line)[0])
-        if asf.length_unit <= 0:
-            raise FormatError(path, "expected a positive length unit", line=line)
+        if not 1 / MAX_VALUE <= asf.length_unit:
+            raise FormatError(path, f"expected a positive length unit of at least "
+                                    f"{1 / MAX_VALUE:g}", line=line)
     elif key == "angle":
         unit = toks[1].lower() if len(toks) > 1 else ""
         if unit not in ("deg", "rad"):
@@ -268,9 +273,12 @@ def _channels(asf: _ASF, names: list[str]) -> list[tuple[str, ...]]:
 
 # --- AMC ---------------------------------------------------------------------------------
 
-_HEADER_LINE = re.compile(rb"(?m)\A(?:[ \t]*(?:[#:][^\n]*)?\r?\n)*")
-_BONE_NAME = re.compile(rb"(?m)^[ \t]*([^\s\d.+\-][^\s]*)")
-_FRAME_LINE = re.compile(rb"(?m)^[ \t]*\d+[ \t]*\r?$")
+# Blanks other than newline ([^\S\n]: space, tab, CR, VT, FF) are spaces anywhere on a line,
+# as the token counts see them; frame numbers may be negative.
+_HEADER_LINE = re.compile(rb"(?m)\A(?:[^\S\n]*(?:[#:][^\n]*)?\n)*")
+_BONE_NAME = re.compile(rb"(?m)^[^\S\n]*([^\s\d.+\-][^\s]*)")
+_FRAME_LINE = re.compile(rb"(?m)^[^\S\n]*-?\d+[^\S\n]*$")
+_FRAME_NUMBER_TOKEN = re.compile(rb"-?\d+")
 
 
 def _amc_body(raw: bytes) -> int:
@@ -320,10 +328,11 @@ def read_amc_frames(raw: bytes, asf: _ASF, path) -> tuple[list[str], np.ndarray]
         raise FormatError(path, "expected numbers after each bone name (a value is not a number)",
                           line=first_line)
     values = flat.reshape(n_frames, -1)
-    if not np.isfinite(values).all():
-        row = int(np.argwhere(~np.isfinite(values))[0, 0])
-        raise FormatError(path, f"frame {row + 1} holds a value that is not finite",
-                          line=first_line + int(lines[row * (1 + len(layout))]))
+    bad = ~(np.abs(values) <= MAX_VALUE)
+    if bad.any():
+        row = int(np.argwhere(bad)[0, 0])
+        raise FormatError(path, f"frame {row + 1} holds a value that is not finite or beyond "
+                                f"{MAX_VALUE:g}", line=first_line + int(lines[row * (1 + len(layout))]))
     return layout, values
 
 
@@ -333,15 +342,17 @@ def _first_line_of(body: bytes, token: bytes, first_line: int) -> int:
 
 
 def _first_mismatch(body, lines, counts, layout, asf, first_line, path) -> FormatError:
-    """The first line that breaks the frame layout (only on a bad file: line by line)."""
-    text = body.decode("utf-8", "replace").splitlines()
+    """The first line that breaks the frame layout (only on a bad file: line by line).
+    Lines are split at newlines only and tokens at ASCII blanks, as _tokens_per_line
+    counts them (str.splitlines would also break at CR, FF and others)."""
+    text = body.split(b"\n")
     k = 0
     for idx, count in zip(lines, counts):
         slot = k % (1 + len(layout))
-        toks = text[idx].split()
+        toks = [t.decode("utf-8", "replace") for t in text[idx].split()]
         line = first_line + int(idx)
         if slot == 0:
-            if count != 1 or not toks[0].isdigit():
+            if count != 1 or not _FRAME_NUMBER_TOKEN.fullmatch(text[idx].split()[0]):
                 return FormatError(path, f"expected a frame number line, found {' '.join(toks)[:40]!r}",
                                    line=line)
         else:
@@ -379,46 +390,81 @@ def _motion(asf: _ASF, layout: list[str], values: np.ndarray, degrees: bool, fps
     sk = skeleton_of(asf, path)
     _, scale = _units_and_scale(asf)
     n_frames, n_joints = values.shape[0], sk.n_joints
+    angles, trans = _dof_arrays(asf, sk, layout, values, scale)
+    if degrees:
+        np.deg2rad(angles, out=angles)
+    if not np.isfinite(trans).all():
+        raise FormatError(path, "a root translation times the ASF's length unit is not finite", line=1)
     rot = quat.identity((n_frames, n_joints))
-    trans = np.broadcast_to(sk.offsets, (n_frames, n_joints, 3)).copy()
-    col = 1
-    where = {}
-    for bone in layout:
-        n = len(asf.dofs(bone))
-        where[bone] = values[:, col:col + n]
-        col += n
-    for j, joint in enumerate(sk.names):
-        dofs = asf.dofs(joint)
-        v = where.get(joint, np.zeros((n_frames, len(dofs))))
-        angles = np.zeros((n_frames, 3))
-        for k, d in enumerate(dofs):
-            if d.startswith("r"):
-                angles[:, "xyz".index(d[1])] = _radians(v[:, k], degrees)
-            else:
-                trans[:, j, "xyz".index(d[1])] = v[:, k] * scale
-        if joint == "root":                   # the root turns in world axes
-            rot[:, j] = _euler_quat(angles, asf.root_axis)
-            continue
-        b = asf.bones[joint]
-        c = _euler_quat(_radians(b.axis, asf.degrees), b.axis_order)
-        rot[:, j] = quat.mul(quat.mul(c, _euler_quat(angles, b.axis_order)), quat.conj(c))
+    rot[:, 0] = _euler_quat(angles[:, 0], asf.root_axis)      # the root turns in world axes
+    by_order: dict[str, list[int]] = {}
+    for j in range(1, n_joints):
+        by_order.setdefault(asf.bones[sk.names[j]].axis_order, []).append(j)
+    for order, js in by_order.items():       # a handful of orders: one pass each
+        axes = np.array([asf.bones[sk.names[j]].axis for j in js]).reshape(-1, 3)
+        c = _euler_quat(_radians(axes, asf.degrees), order)
+        rot[:, js] = quat.mul(quat.mul(c, _euler_quat(angles[:, js], order)), quat.conj(c))
     return Motion(sk, fps, quat.normalize(rot), trans, _channels(asf, sk.names), name=name)
 
 
+def _dof_arrays(asf: _ASF, sk: Skeleton, layout: list[str], values: np.ndarray, scale: float):
+    """Euler angles [F, J, 3] (x, y, z, as written) and translations [F, J, 3] of the AMC
+    values, gathered in one step from where each bone's dofs sit in a row."""
+    index = {n: j for j, n in enumerate(sk.names)}
+    rot_at: list = [[], [], []]        # columns, joints, axes
+    pos_at: list = [[], [], []]
+    col = 1
+    for bone in layout:
+        for d in asf.dofs(bone):
+            at = rot_at if d.startswith("r") else pos_at
+            for lst, v in zip(at, (col, index[bone], "xyz".index(d[1]))):
+                lst.append(v)
+            col += 1
+    n_frames = values.shape[0]
+    angles = np.zeros((n_frames, sk.n_joints, 3))
+    trans = np.broadcast_to(sk.offsets, (n_frames, sk.n_joints, 3)).copy()
+    angles[:, rot_at[1], rot_at[2]] = values[:, rot_at[0]]
+    trans[:, pos_at[1], pos_at[2]] = values[:, pos_at[0]] * scale
+    return angles, trans
+
+
 def find_asf(amc: Path, raw: bytes | None = None) -> tuple[Path | None, list[str]]:
-    """The ASF beside an AMC, and the names tried."""
+    """The ASF beside an AMC, and what was tried: its own name, its subject ("02_01.amc"
+    -> "02.asf"), the file its "#!OML:ASF" line names (each as written, then in lower and
+    upper case), then from a listing of the folder the .asf whose name is the longest
+    prefix of the AMC's ("charleston.asf" for "charleston1.amc"), or the folder's only one."""
     tried = [amc.stem + ".asf"]
     if "_" in amc.stem:
         tried.append(amc.stem.split("_")[0] + ".asf")
-    m = re.search(rb"#!OML:ASF[ \t]+([^\r\n]+)", raw or b"")
-    if m:
-        tried.append(re.split(r"[\\/]", m.group(1).decode("utf-8", "replace").strip())[-1])
-    for name in tried:       # as written, then in lower and upper case (no folder listing)
+    named = _named_asf(raw)
+    if named:
+        tried.append(named)
+    for name in tried:
         stem, _, ext = name.rpartition(".")
         for variant in (name, stem + ".asf", stem + ".ASF", name.lower(), stem.upper() + ".ASF"):
             if (amc.parent / variant).is_file():
                 return amc.parent / variant, tried
-    return None, tried
+    tried.append("an .asf whose name starts the AMC's, or the folder's only .asf")
+    return _asf_by_listing(amc), tried
+
+
+def _named_asf(raw: bytes | None) -> str:
+    """The file name an AMC's "#!OML:ASF" header line names ("" without one)."""
+    m = re.search(rb"#!OML:ASF[ \t]+([^\r\n]+)", raw or b"")
+    return re.split(r"[\\/]", m.group(1).decode("utf-8", "replace").strip())[-1] if m else ""
+
+
+def _asf_by_listing(amc: Path) -> Path | None:
+    try:
+        with os.scandir(amc.parent if str(amc.parent) else ".") as entries:
+            asfs = [Path(e.path) for e in entries if e.name.lower().endswith(".asf") and e.is_file()]
+    except OSError:
+        return None
+    stem = amc.stem.lower()
+    prefixes = [p for p in asfs if stem.startswith(p.stem.lower())]
+    if prefixes:
+        return max(prefixes, key=lambda p: (len(p.stem), p.name))
+    return asfs[0] if len(asfs) == 1 else None
 
 
 def read_amc(path: str | os.PathLike, asf: str | os.PathLike | None = None,
@@ -453,13 +499,15 @@ def _resolve_asf(amc: Path, raw: bytes, asf) -> Path:
 
 
 def _warn_other_skeleton(raw: bytes, asf_path: Path, path) -> None:
-    """An AMC read with an ASF that is not its own (not its name, subject, or the one its
-    header names) gets a warning once its bones are known to match."""
+    """An AMC read with an ASF that is not its own (not its name, a prefix of its name, its
+    subject, the one its header names, or without a header the folder's only ASF) gets a
+    warning once its bones are known to match."""
     amc = Path(path)
-    m = re.search(rb"#!OML:ASF[ \t]+([^\r\n]+)", raw)
-    named = re.split(r"[\\/]", m.group(1).decode("utf-8", "replace").strip())[-1] if m else ""
-    own = {amc.stem.lower(), amc.stem.split("_")[0].lower(), Path(named).stem.lower()}
-    if asf_path.stem.lower() not in own:
+    named = _named_asf(raw)
+    stem, asf_stem = amc.stem.lower(), asf_path.stem.lower()
+    own = {stem.split("_")[0], Path(named).stem.lower()}
+    alone = not named and _asf_by_listing(amc) == asf_path
+    if not (asf_stem in own or stem.startswith(asf_stem) or alone):
         warnings.warn(f"{path}: made for the skeleton {named or amc.stem.split('_')[0]}; read with "
                       f"{asf_path.name}, whose bones match", MocaptermWarning, stacklevel=3)
 
@@ -488,7 +536,7 @@ def read_amc_info(path: str | os.PathLike) -> ClipInfo:
                     os.fspath(path), len(raw), sk.n_joints, list(sk.names), channels, sk.signature())
 
 
-_FRAME_NUMBER = re.compile(rb"[ \t]*(\d+)[ \t]*\r?(?:\n|\Z)")
+_FRAME_NUMBER = re.compile(rb"[^\S\n]*(-?\d+)[^\S\n]*(?:\n|\Z)")
 
 
 def _count_amc_frames(raw: bytes, start: int) -> int:

@@ -86,6 +86,8 @@ class Param:
         if len(self.dims) < 2:
             return [self.text()]
         width = self.dims[0]
+        if width == 0:          # strings of no characters: as many empty ones as dims say
+            return [""] * int(np.prod(self.dims[1:], dtype=np.int64))
         return [_decode(self.data[i:i + width]).strip() for i in range(0, len(self.data), width)]
 
     def text(self) -> str:

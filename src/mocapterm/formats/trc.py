@@ -28,6 +28,7 @@ from ..info import ClipInfo
 from ..plugins import hookimpl
 from ..textnum import parse_delimited, parse_floats
 from .base import FormatPlugin
+from .limits import check_rate, check_samples
 from .naming import unique_names
 
 HEADER_KEYS = ("DataRate", "CameraRate", "NumFrames", "NumMarkers", "Units", "OrigDataRate",
@@ -69,7 +70,7 @@ class _Header:
         except (TypeError, ValueError):
             raise FormatError(self.path, f"expected a positive {key} in the header, found "
                                          f"{text!r}", line=3) from None
-        return value
+        return check_rate(self.path, value, key if self.fields.get(key) else fallback, line=3)
 
     def count(self, key: str) -> int | None:
         try:
@@ -142,20 +143,31 @@ def _line_of(raw: bytes, offset: int) -> int:
     return raw.count(b"\n", 0, offset) + 1
 
 
-def _parse_rows(raw: bytes, h: _Header, path) -> np.ndarray:
+def _parse_rows(raw: bytes, h: _Header, path, size: int | None = None) -> np.ndarray:
     """The data rows as [rows, columns] (NaN gaps), in one vectorized parse. Rows that
-    reach past the named markers widen the table (unnamed markers), with a warning."""
+    reach past the named markers widen the table (unnamed markers), with a warning.
+    `size`: the whole file's (raw may be its first rows)."""
+    size = len(raw) if size is None else size
+    _check_table(raw, h, path, size)
     if h.row_delimiter is None:
         return _parse_spaced(raw, h, path)
     values, err = parse_delimited(raw, h.data_start, h.row_delimiter, h.columns)
     if err >= 0 and _is_number(raw, err):        # a filled cell past the named markers
         _widen(h, _used_cells(raw, h.data_start, h.row_delimiter), path)
+        _check_table(raw, h, path, size)
         values, err = parse_delimited(raw, h.data_start, h.row_delimiter, h.columns)
     if err >= 0:
         raise FormatError(path, f"expected a number or an empty cell, found {_cell(raw, err)!r} "
                                 f"(a row holds {h.columns} cells)", line=_line_of(raw, err))
     _check_finite(values, raw, h, path)
     return values
+
+
+def _check_table(raw: bytes, h: _Header, path, size: int) -> None:
+    """Refuse a table too large for its file before it is allocated: its lines (at most
+    the rows) times the markers of a row."""
+    lines = raw.count(b"\n", h.data_start) + 1
+    check_samples(path, lines, len(h.names), size, line=4)
 
 
 def _parse_spaced(raw: bytes, h: _Header, path) -> np.ndarray:
@@ -274,13 +286,15 @@ def read_trc_info(path: str | os.PathLike) -> ClipInfo:
     first = _ROW.search(raw, h.data_start)
     columns = h.columns
     cut = _after_lines(raw, first.start(), _INFO_SAMPLE_ROWS) if first else len(raw)
-    rows = _parse_rows(raw[:cut], h, path)
+    rows = _parse_rows(raw[:cut], h, path, len(raw))
     n = rows.shape[0]
     if cut < len(raw):
         counted = _counted_rows(raw, h, first.start(), rows) if h.columns == columns else None
         if counted is None:             # irregular (or widened): read in full
             rows = _parse_rows(raw, h, path)
             counted, rows = rows.shape[0], rows[:_INFO_SAMPLE_ROWS]
+        else:                           # the full read's check, on the whole file
+            _check_table(raw, h, path, len(raw))
         n = counted
     sample = _markers(h, rows, "", path, sample=True)
     declared = h.count("NumFrames")
