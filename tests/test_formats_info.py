@@ -190,3 +190,28 @@ def test_trc_info_calls_do_not_grow_with_the_rows(tmp_path):
     _flat_info(tmp_path, ".trc", content, small=1000, large=20000)
     with pytest.warns(MocaptermWarning, match="the header says 1000 frames, the file holds 20000"):
         assert io.info(tmp_path / "20000.trc").frames == 20000
+
+
+# --- hostile input: read_info and a full read agree on which files they refuse -----------
+
+from . import hostile_cases  # noqa: E402
+
+
+@pytest.mark.parametrize("case", sorted(hostile_cases.CASES))
+def test_read_info_and_a_full_read_agree_on_damaged_files(case, corpus, tmp_path):
+    """Both refuse the file with the project's error, or both read it and agree."""
+    fmt_name, path = hostile_cases.CASES[case](corpus, tmp_path)
+    fmt = io.format_named(fmt_name)
+    outcomes = []
+    for call in (fmt.read, fmt.read_info):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", MocaptermWarning)
+            try:
+                call(path)
+                outcomes.append("read")
+            except FormatError as exc:
+                outcomes.append("refused")
+                assert exc.line is not None or exc.offset is not None, str(exc)
+    assert outcomes[0] == outcomes[1], f"read {outcomes[0]}, read_info {outcomes[1]}"
+    if outcomes[0] == "read":
+        check_info(fmt, path)

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import warnings
 
 import numpy as np
@@ -181,16 +182,7 @@ def _tracks(doc: sjson.SObject, index: dict[str, int], n: int, path):
                 continue
             values = _rows(t[key], width, n, f"the {key} of {name!r}", path, t.line_of(key))
             if key == "rotations":
-                q = values[:, [3, 0, 1, 2]]
-                norm = np.linalg.norm(q, axis=-1, keepdims=True)
-                if np.any(norm < 1e-6):
-                    raise _fail(path, f"a rotation of {name!r} is not a quaternion (length 0)", t.line_of(key))
-                if not np.isfinite(norm).all() or np.any(norm > _MAX_QUATERNION_NORM):
-                    row = int(np.argmax(~(norm[:, 0] <= _MAX_QUATERNION_NORM)))
-                    raise _fail(path, f"sample {row} of the rotations of {name!r} is no rotation "
-                                      f"(length {norm[row, 0]:g}, expected 1)", t.line_of(key))
-                # Unit to float precision as written: kept bit for bit (round trips exactly).
-                rot[:, b] = np.where(np.abs(norm - 1.0) > 1e-6, q / norm, q)
+                rot[:, b] = _quaternions(values, name, path, t.line_of(key))
             elif key == "translations":
                 trans[:, b] = values
             else:
@@ -198,6 +190,28 @@ def _tracks(doc: sjson.SObject, index: dict[str, int], n: int, path):
                     scales = np.ones((n, j, 3))
                 scales[:, b] = values
     return rot, trans, scales
+
+
+def _quaternions(values: np.ndarray, name: str, path, line: int) -> np.ndarray:
+    """ACL's (x, y, z, w) rows as unit (w, x, y, z) quaternions; rows of length near 0 or
+    beyond _MAX_QUATERNION_NORM are no rotations (FormatError)."""
+    q = values[:, [3, 0, 1, 2]]
+    norm = np.linalg.norm(q, axis=-1, keepdims=True)
+    bad = ~((norm[:, 0] >= 1e-6) & (norm[:, 0] <= _MAX_QUATERNION_NORM))
+    if bad.any():
+        row = int(np.argmax(bad))
+        raise _fail(path, f"sample {row} of the rotations of {name!r} is not a quaternion "
+                          f"(length {norm[row, 0]:g}, expected 1)", line)
+    # Unit to float precision as written: kept bit for bit (round trips exactly).
+    return np.where(np.abs(norm - 1.0) > 1e-6, q / norm, q)
+
+
+# What may make a row of a rotations block no quaternion, found by one regex pass over its
+# text (read_info then parses that block as a full read does): a number of 7 or more
+# integer digits or a large exponent, or a row of four numbers that are zero or tiny.
+_TINY = rb"[-+]?(?:(?:0+\.?0*|\.0+)(?:[eE][-+]?\d+)?|(?:\d+\.?\d*|\.\d+)[eE]-0*(?:[7-9]|\d\d+))"
+_NOT_A_ROTATION = re.compile(rb"(?<![\d.])\d{7}|[eE]\+?0*(?:[7-9]|\d\d)|"
+                             rb"\[[\s,]*(?:" + _TINY + rb"[\s,]+){3}" + _TINY + rb"[\s,]*\]")
 
 
 def parse_clip(raw: bytes, path, *, frames: bool = True):
@@ -273,6 +287,11 @@ def _translation_summary(doc: sjson.SObject, index: dict[str, int], n: int, path
                 first, varies = (values[0] if n else None), bool(n and np.ptp(values, axis=0).max() > 0)
             else:
                 first, varies = _lazy_rows(v, width, n, what, path, key == "translations")
+                values = None
+                if key == "rotations" and _NOT_A_ROTATION.search(v.text, v.start, v.end):
+                    values = _rows(sjson.NumberRows(v.values(), v.line), width, n, what, path, v.line)
+            if key == "rotations" and values is not None:
+                _quaternions(values, name, path, t.line_of(key))
             if key == "translations" and n:
                 offsets[b] = first
                 moving[b] = varies

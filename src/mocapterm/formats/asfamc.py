@@ -330,14 +330,16 @@ def read_amc_frames(raw: bytes, asf: _ASF, path) -> tuple[list[str], np.ndarray]
     values = flat.reshape(n_frames, -1)
     bad = ~(np.abs(values) <= MAX_VALUE)
     if bad.any():
-        row = int(np.argwhere(bad)[0, 0])
+        row, col = (int(v) for v in np.argwhere(bad)[0])
+        ends = np.cumsum([1] + [len(asf.dofs(n)) for n in layout])   # a bone's columns end
+        slot = int(np.searchsorted(ends, col, side="right"))          # 0: the frame number
         raise FormatError(path, f"frame {row + 1} holds a value that is not finite or beyond "
-                                f"{MAX_VALUE:g}", line=first_line + int(lines[row * (1 + len(layout))]))
+                                f"{MAX_VALUE:g}", line=first_line + int(lines[row * (1 + len(layout)) + slot]))
     return layout, values
 
 
 def _first_line_of(body: bytes, token: bytes, first_line: int) -> int:
-    m = re.search(rb"(?m)^[ \t]*" + re.escape(token) + rb"\b", body)
+    m = re.search(rb"(?m)^[^\S\n]*" + re.escape(token) + rb"(?=\s|\Z)", body)
     return first_line + (body.count(b"\n", 0, m.start()) if m else 0)
 
 
