@@ -5,14 +5,16 @@
 Each case takes a real corpus file of one reader (../shared/corpus, or MOCAPTERM_CORPUS),
 damages it in one way (flipped bytes, a truncation, a huge or non-finite number, deep
 nesting, a header that claims a huge size, a stretch repeated, stray carriage returns),
-then reads it with the format plugin itself (``read`` then ``read_info``, not through
-``io.load``'s safety net) in a forked child limited to 1 GB of address space
-(RLIMIT_AS) and killed after 5 seconds. The report counts, per reader:
+then reads it with the format plugin itself (``read``, then ``read_info``, not through
+``io.load``'s safety net), each read in a forked child limited to 1 GB of address space
+(RLIMIT_AS) and 5 seconds of CPU time (the machine is shared, so CPU time rather than the
+clock; a child still running after 20 s on the clock is killed). The report counts, per
+reader:
 
 - ok: both reads succeeded and agree (frames, joints, markers, channels, names);
 - clean: the project's error (a MocaptermError), one line;
 - internal: any other exception, or a child killed by a signal;
-- time: over the time limit;
+- time: a read over the time limit;
 - memory: a MemoryError (even one a reader turned into its own error), or a peak resident
   size over the memory limit;
 - disagree: both reads succeeded but read_info says something the full read does not.
@@ -256,91 +258,103 @@ def _attempt(fn):
         return "internal", f"{type(exc).__name__}: {str(exc)[:200]}{_where(exc)}", None
 
 
-def _disagreement(full, info, warned: bool) -> str:
-    for key in ("kind", "joints", "joint_names", "channels", "markers", "marker_names"):
-        a, b = getattr(full, key), getattr(info, key)
+_SUMMARY = ("kind", "frames", "fps", "joints", "joint_names", "channels", "markers", "marker_names")
+
+
+def _disagreement(full: dict, info: dict, warned: bool) -> str:
+    for key in _SUMMARY:
+        a, b = full.get(key), info.get(key)
+        if key == "frames" and (warned or a == b):
+            continue                 # a full read that warned may count frames otherwise
+        if key == "fps" and a and b and np.isclose(a, b, rtol=1e-9):
+            continue
         if a != b:
             return f"read_info {key} {str(b)[:60]}, a full read {str(a)[:60]}"
-    if full.frames != info.frames and not warned:
-        return f"read_info {info.frames} frames, a full read {full.frames} (without a warning)"
-    if not np.isclose(full.fps, info.fps, rtol=1e-9):
-        return f"read_info {info.fps} fps, a full read {full.fps}"
     return ""
 
 
-def _read_both(reader: str, path: Path) -> tuple[str, str]:
+def _call(reader: str, path: Path, which: str) -> dict:
+    """One read in this process: outcome, detail, and what it found (ClipInfo fields)."""
     from mocapterm.errors import MocaptermWarning
     from mocapterm.info import ClipInfo
     from mocapterm.io import format_named
     fmt = format_named(reader)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        outcome, detail, data = _attempt(lambda: fmt.read(path))
-    warned = any(issubclass(w.category, MocaptermWarning) for w in caught)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        i_outcome, i_detail, info = _attempt(lambda: fmt.read_info(path))
-    if outcome == "ok" and i_outcome == "ok":
-        full = _attempt(lambda: ClipInfo.of(data, reader, path))
-        if full[0] != "ok":
-            return "internal", "ClipInfo.of: " + full[1]
-        differ = _disagreement(full[2], info, warned)
-        return ("disagree", differ) if differ else ("ok", "")
-    rank = {o: k for k, o in enumerate(("ok", "clean", "disagree", "memory", "internal"))}
-    worst, text = max([(outcome, "read: " + detail), (i_outcome, "read_info: " + i_detail)],
-                      key=lambda od: rank[od[0]])
-    return worst, text
+        if which == "read":
+            outcome, detail, found = _attempt(lambda: ClipInfo.of(fmt.read(path), reader, path))
+        else:
+            outcome, detail, found = _attempt(lambda: fmt.read_info(path))
+    summary = {k: getattr(found, k) for k in _SUMMARY} if found is not None else {}
+    return {"outcome": outcome, "detail": detail, "summary": summary,
+            "warned": any(issubclass(w.category, MocaptermWarning) for w in caught)}
 
 
-def _child(reader: str, path: Path, wfd: int) -> None:
+def _child(reader: str, path: Path, which: str, wfd: int) -> None:
     resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
+    cpu = int(TIME_LIMIT_S) + 2          # the kernel stops a reader that spins past it
+    resource.setrlimit(resource.RLIMIT_CPU, (cpu, cpu))
     try:
-        outcome, detail = _read_both(reader, path)
+        result = _call(reader, path, which)
     except BaseException as exc:  # noqa: BLE001
-        outcome, detail = ("memory" if _caused_by_memory(exc) else "internal"), repr(exc)[:300]
-    os.write(wfd, json.dumps([outcome, detail]).encode()[:4000])
+        result = {"outcome": "memory" if _caused_by_memory(exc) else "internal",
+                  "detail": repr(exc)[:300], "summary": {}, "warned": False}
+    os.write(wfd, json.dumps(result, default=str).encode())
     os._exit(0)
 
 
-def run_case(reader: str, path: Path, time_limit: float = TIME_LIMIT_S) -> tuple[str, str, float, float]:
-    """(outcome, detail, seconds, peak resident MB) of reading `path` in a forked child."""
+def run_call(reader: str, path: Path, which: str, time_limit: float = TIME_LIMIT_S) -> dict:
+    """One read ("read" or "read_info") of `path` in a forked child, with its outcome,
+    CPU seconds and peak resident MB. The limit is on CPU time (the machine is shared: a
+    busy neighbour must not make a case "slow"); a child still running after four times
+    the limit on the clock (blocked, not computing) is killed and over time too."""
     rfd, wfd = os.pipe()
-    t0 = time.perf_counter()
     pid = os.fork()
     if pid == 0:
         os.close(rfd)
         try:
-            _child(reader, path, wfd)
+            _child(reader, path, which, wfd)
         finally:
             os._exit(3)
     os.close(wfd)
-    ready, _, _ = select.select([rfd], [], [], time_limit)
-    timed_out = not ready
-    if timed_out:
+    payload, deadline = [], time.monotonic() + 4 * time_limit
+    while True:
+        ready, _, _ = select.select([rfd], [], [], max(0.0, deadline - time.monotonic()))
+        chunk = os.read(rfd, 65536) if ready else None
+        if not chunk:
+            break
+        payload.append(chunk)
+    if chunk is None:
         os.kill(pid, signal.SIGKILL)
     _, status, usage = os.wait4(pid, 0)
-    seconds = time.perf_counter() - t0
-    payload = b"" if timed_out else _read_all(rfd)
     os.close(rfd)
-    peak_mb = usage.ru_maxrss / 1024
-    if timed_out:
-        return "time", f"killed after {time_limit:g} s", seconds, peak_mb
-    if not payload:
+    seconds, peak_mb = usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1024
+    if chunk is None or seconds > time_limit or (os.WIFSIGNALED(status) and os.WTERMSIG(status) == signal.SIGXCPU):
+        result = {"outcome": "time", "detail": f"{seconds:.1f} s of CPU", "summary": {}, "warned": False}
+    elif not payload:
         sig = os.WTERMSIG(status) if os.WIFSIGNALED(status) else None
-        return "internal", f"the child died (signal {sig}, status {status})", seconds, peak_mb
-    outcome, detail = json.loads(payload)
-    if peak_mb * (1 << 20) > MEMORY_LIMIT and outcome != "memory":
-        outcome, detail = "memory", f"peak resident {peak_mb:.0f} MB; {detail}"
-    return outcome, detail, seconds, peak_mb
+        result = {"outcome": "internal", "detail": f"the child died (signal {sig}, status {status})",
+                  "summary": {}, "warned": False}
+    else:
+        result = json.loads(b"".join(payload))
+    if peak_mb * (1 << 20) > MEMORY_LIMIT and result["outcome"] != "memory":
+        result["outcome"], result["detail"] = "memory", f"peak resident {peak_mb:.0f} MB; {result['detail']}"
+    result["seconds"], result["peak_mb"] = seconds, peak_mb
+    return result
 
 
-def _read_all(fd: int) -> bytes:
-    chunks = []
-    while True:
-        chunk = os.read(fd, 65536)
-        if not chunk:
-            return b"".join(chunks)
-        chunks.append(chunk)
+_RANK = {o: k for k, o in enumerate(("ok", "clean", "disagree", "time", "memory", "internal"))}
+
+
+def run_case(reader: str, path: Path, time_limit: float = TIME_LIMIT_S) -> tuple[str, str, float, float]:
+    """(outcome, detail, CPU seconds of the slower read, peak MB) of both reads of `path`."""
+    full, info = (run_call(reader, path, which, time_limit) for which in ("read", "read_info"))
+    seconds, peak = max(full["seconds"], info["seconds"]), max(full["peak_mb"], info["peak_mb"])
+    if full["outcome"] == info["outcome"] == "ok":
+        differ = _disagreement(full["summary"], info["summary"], full["warned"])
+        return ("disagree", differ, seconds, peak) if differ else ("ok", "", seconds, peak)
+    worst = max((full, "read"), (info, "read_info"), key=lambda r: _RANK[r[0]["outcome"]])
+    return worst[0]["outcome"], f"{worst[1]}: {worst[0]['detail']}", seconds, peak
 
 
 # --- the run -----------------------------------------------------------------------------

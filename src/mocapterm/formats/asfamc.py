@@ -22,6 +22,7 @@ name, the subject number ("02_01.amc" -> "02.asf"), or the file its "#!OML:ASF" 
 
 from __future__ import annotations
 
+import math
 import os
 import re
 import warnings
@@ -91,16 +92,16 @@ def _lines(raw: bytes) -> list[tuple[int, list[str]]]:
 
 
 def _floats(toks: list[str], n: int, what: str, path, line: int) -> np.ndarray:
-    try:
-        v = np.array([float(t) for t in toks[:n]])
+    try:                        # plain floats: numpy's set-up would cost more a line
+        v = [float(t) for t in toks[:n]]
     except ValueError:
-        v = np.zeros(0)
-    if v.shape != (n,) or not np.isfinite(v).all():
+        v = []
+    if len(v) != n or not all(map(math.isfinite, v)):
         raise FormatError(path, f"expected {n} numbers after {what}", line=line)
-    if (np.abs(v) > MAX_VALUE).any():
+    if max(map(abs, v)) > MAX_VALUE:
         raise FormatError(path, f"expected numbers of at most {MAX_VALUE:g} after {what}, "
-                                f"found {np.abs(v).max():g}", line=line)
-    return v
+                                f"found {max(map(abs, v)):g}", line=line)
+    return np.array(v)
 
 
 def _axis_order(text: str, path, line: int) -> str:
