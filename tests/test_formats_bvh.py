@@ -162,7 +162,7 @@ def test_hand_made_edge_cases(tmp_path):
     q = m.rotations[0, 0]
     assert np.allclose(np.abs(q), [np.cos(np.pi / 4), 0, np.sin(np.pi / 4), 0])   # 90 deg about Y
     assert np.allclose(m.rotations[:, 2], [1, 0, 0, 0])
-    mocapterm.save(m, tmp_path / "back.bvh", precision=8)
+    mocapterm.save(m, tmp_path / "back.bvh", precision=8, exact_channels=True)
     again = mocapterm.load(tmp_path / "back.bvh")
     assert again.channels == m.channels
     assert np.allclose(bvh.channel_values(again), bvh.channel_values(m), atol=1e-7)
@@ -420,3 +420,35 @@ def test_binary_junk_is_named_in_printable_ascii(tmp_path):
     text = str(e.value)
     assert "expected HIERARCHY" in text and text.isascii() and text.isprintable()
     assert "\\x89PNG" in text
+
+
+# --- joints without channels (CMU's lhipjoint, rhipjoint from ASF/AMC) ------------------------
+
+def _amc_motion(corpus):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return mocapterm.load(corpus / "asfamc" / "backflip.amc")
+
+
+def test_joints_without_channels_get_three_zero_rotations(corpus, tmp_path):
+    """pybvh (and loaders that take 3 rotation channels a joint) refuse CHANNELS 0."""
+    import pybvh
+    m = _amc_motion(corpus)
+    empty = [j for j, c in enumerate(m.channels) if not c]
+    assert [m.skeleton.names[j] for j in empty] == ["lhipjoint", "rhipjoint"]
+    mocapterm.save(m, tmp_path / "padded.bvh")
+    text = (tmp_path / "padded.bvh").read_text()
+    assert "CHANNELS 0" not in text
+    again = mocapterm.load(tmp_path / "padded.bvh")
+    assert all(again.channels[j] == ("Zrotation", "Yrotation", "Xrotation") for j in empty)
+    assert np.allclose(again.euler_hint[:, empty], 0)     # three zero rotations
+    np.testing.assert_allclose(again.world_positions(), m.world_positions(), atol=1e-4)
+    read = pybvh.read_bvh_file(tmp_path / "padded.bvh")
+    assert [n.name for n in read.nodes if not n.is_end_site()][:4] == m.skeleton.names[:4]
+
+
+def test_exact_channels_keeps_channels_0(corpus, tmp_path):
+    m = _amc_motion(corpus)
+    mocapterm.save(m, tmp_path / "exact.bvh", exact_channels=True)
+    assert (tmp_path / "exact.bvh").read_text().count("CHANNELS 0") == 2
+    assert mocapterm.load(tmp_path / "exact.bvh").channels == m.channels

@@ -518,16 +518,33 @@ def dfs_order(parents: np.ndarray) -> list[int]:
     return out
 
 
-def channel_values(motion: Motion, order: list[int] | None = None) -> np.ndarray:
-    """The [F, C] channel matrix of a motion in its own layout (degrees for rotations)."""
+def written_channels(motion: Motion, exact_channels: bool = False) -> list[tuple[str, ...]]:
+    """The channels a joint gets in a written BVH: its own, except that a joint with none
+    (CHANNELS 0, e.g. CMU's lhipjoint converted from ASF/AMC) gets three rotation channels
+    in the file's most common order, so loaders that take 3 channels a joint (pybvh, many
+    others) read the file; with exact_channels, the motion's own layout."""
+    channels = [tuple(c) for c in motion.channels]
+    if exact_channels or all(channels):
+        return channels
+    orders = [rotation_order(c) for c in channels if any(x.endswith("rotation") for x in c)]
+    common = max(set(orders), key=orders.count) if orders else "ZXY"
+    padding = tuple(f"{a}rotation" for a in common)
+    return [c or padding for c in channels]
+
+
+def channel_values(motion: Motion, order: list[int] | None = None,
+                   channels: list[tuple[str, ...]] | None = None) -> np.ndarray:
+    """The [F, C] channel matrix of a motion in its own layout, or in `channels` (degrees
+    for rotations)."""
     order = dfs_order(motion.skeleton.parents) if order is None else order
+    channels = motion.channels if channels is None else channels
     hint = motion.euler_hint
     columns = []
     eulers: dict[int, np.ndarray] = {}
     by_order: dict[str, list[int]] = {}
     for j in order:
-        if any(c.endswith("rotation") for c in motion.channels[j]):
-            by_order.setdefault(rotation_order(motion.channels[j]), []).append(j)
+        if any(c.endswith("rotation") for c in channels[j]):
+            by_order.setdefault(rotation_order(channels[j]), []).append(j)
     for o, js in by_order.items():
         e = np.rad2deg(quat.to_euler(motion.rotations[:, js], o, None if hint is None else hint[:, js]))
         if hint is None:
@@ -535,7 +552,7 @@ def channel_values(motion: Motion, order: list[int] | None = None) -> np.ndarray
         for k, j in enumerate(js):
             eulers[j] = e[:, k]
     for j in order:
-        chans = motion.channels[j]
+        chans = channels[j]
         o = rotation_order(chans)
         for c in chans:
             if c in POSITION_CHANNELS:
@@ -547,8 +564,12 @@ def channel_values(motion: Motion, order: list[int] | None = None) -> np.ndarray
     return np.stack(columns, axis=1)
 
 
-def write_bvh(motion: Motion, path: str | os.PathLike, precision: int = 6) -> None:
+def write_bvh(motion: Motion, path: str | os.PathLike, precision: int = 6,
+              exact_channels: bool = False) -> None:
+    """Write a BVH; a joint without channels gets three rotation channels unless
+    exact_channels (see written_channels)."""
     sk = motion.skeleton
+    channels = written_channels(motion, exact_channels)
     order = dfs_order(sk.parents)
     fnum = f"%.{int(precision)}f"
     out: list[str] = ["HIERARCHY"]
@@ -566,7 +587,7 @@ def write_bvh(motion: Motion, path: str | os.PathLike, precision: int = 6) -> No
         out.append(f"{ind}{'ROOT' if sk.parents[j] < 0 else 'JOINT'} {sk.names[j]}")
         out.append(ind + "{")
         out.append(ind + "\tOFFSET " + " ".join(fnum % v for v in sk.offsets[j]))
-        chans = motion.channels[j]
+        chans = channels[j]
         out.append(ind + f"\tCHANNELS {len(chans)}" + "".join(" " + c for c in chans))
         open_stack.append(j)
         if j in sk.end_sites:
@@ -575,7 +596,7 @@ def write_bvh(motion: Motion, path: str | os.PathLike, precision: int = 6) -> No
     close_to(0)
     dt = 1.0 / motion.fps
     out += ["MOTION", f"Frames: {motion.n_frames}", f"Frame Time: {dt:.8g}"]
-    values = channel_values(motion, order)
+    values = channel_values(motion, order, channels)
     with open(path, "w", encoding="utf-8", newline="\n") as f:
         f.write("\n".join(out) + "\n")
         if values.shape[1] and values.shape[0]:
@@ -608,8 +629,8 @@ class BVHFormat(FormatPlugin):
     def read_info(self, path) -> ClipInfo:
         return read_bvh_info(path)
 
-    def write(self, data, path, precision: int = 6, **options) -> None:
-        write_bvh(data, path, precision=precision)
+    def write(self, data, path, precision: int = 6, exact_channels: bool = False, **options) -> None:
+        write_bvh(data, path, precision=precision, exact_channels=exact_channels)
 
 
 @hookimpl
