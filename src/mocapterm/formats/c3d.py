@@ -22,9 +22,11 @@ import numpy as np
 
 from ..core import units as _units
 from ..core.markers import Markers, contradicted_up_axis, infer_up_axis
+from ..core.motion import Motion
 from ..errors import FormatError, MocaptermWarning
 from ..info import ClipInfo
 from ..plugins import hookimpl
+from . import c3d_rotations
 from .base import FormatPlugin
 from .c3d_params import BLOCK, C3D_KEY, C3DParameters, dec_to_ieee, read_parameters
 from .naming import unique_names
@@ -214,10 +216,12 @@ def _analog_meta(params: C3DParameters, fps: float) -> dict:
                        "note": "analog samples are not read"}}
 
 
-def _read(path, max_frames: int | None = None) -> tuple[Markers, int]:
+def _read(path, max_frames: int | None = None) -> tuple[Markers | Motion, int]:
     size = os.path.getsize(path)
     with open(path, "rb") as f:
         params = read_parameters(f, path, size)
+        if c3d_rotations.has_rotations(params) and not params.count("POINT:USED", params.header.points):
+            return _read_rotations(f, params, path, size, max_frames)
         layout = _Layout(params, path, size)
         _check_tolerated(params, layout, path)
         frames = layout.frames if max_frames is None else min(layout.frames, max_frames)
@@ -238,13 +242,30 @@ def _read(path, max_frames: int | None = None) -> tuple[Markers, int]:
     return data, layout.frames
 
 
-def read_c3d(path: str | os.PathLike) -> Markers:
+def _read_rotations(f, params: C3DParameters, path, size: int, max_frames: int | None):
+    """A file of segment rotations and no points, as a Motion (c3d_rotations)."""
+    first, declared = _frame_range(params)
+    layout = c3d_rotations.RotationLayout(params, path, size, first, declared)
+    frames = layout.frames if max_frames is None else min(layout.frames, max_frames)
+    f.seek(layout.data_offset)
+    raw = f.read(frames * layout.frame_bytes)
+    motion = c3d_rotations.motion(params, layout, raw, frames, path, _units_of(params, path),
+                                  _up_axis(params))
+    return motion, layout.frames
+
+
+def read_c3d(path: str | os.PathLike) -> Markers | Motion:
+    """The points as Markers; a file of segment rotations and no points as a Motion."""
     return _read(path)[0]
 
 
 def read_c3d_info(path: str | os.PathLike) -> ClipInfo:
     """Header and parameters; only the first frames are decoded (height, up axis)."""
     sample, frames = _read(path, _INFO_SAMPLE_FRAMES)
+    if isinstance(sample, Motion):       # rotations: the height is the first frame's
+        info = ClipInfo.of(sample, "c3d", path)
+        info.frames = frames
+        return info
     return ClipInfo("c3d", "markers", frames, sample.fps, sample.units, sample.height(),
                     sample.up_axis, os.fspath(path), os.path.getsize(path),
                     markers=sample.n_markers, marker_names=list(sample.names))
