@@ -402,6 +402,8 @@ def seed_files(corpus: Path, work: Path, readers=None) -> dict:
             entries.append((path.name, path.read_bytes(), extra))
         if reader == "mcz":
             entries += _mcz_seeds(corpus, work)
+        if reader == "c3d":
+            entries += _rotation_seeds(corpus, work)
         if entries:
             out[reader] = entries
     return out
@@ -423,6 +425,36 @@ def _mcz_seeds(corpus: Path, work: Path) -> list:
                 continue
         out.append((f"walk-cycle.{codec}.mcz", target.read_bytes(), {}))
     return out
+
+
+def _rotation_seeds(corpus: Path, work: Path) -> list:
+    """A C3D of segment rotations and no points (as markerless systems write), made with
+    ezc3d from the world poses of a corpus BVH (the corpus holds none)."""
+    try:
+        import ezc3d
+    except ImportError:
+        return []
+    from mocapterm import io
+    from mocapterm.core import quat
+    src = corpus / "bvh" / "walk-cycle.bvh"
+    if not src.is_file():
+        return []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        motion = io.load(src)
+    pos, rot = motion.world()
+    m = np.zeros((4, 4) + pos.shape[1::-1])
+    m[:3, :3] = quat.to_matrix(rot).transpose(2, 3, 1, 0)
+    m[:3, 3], m[3, 3] = pos.transpose(2, 1, 0), 1.0
+    c = ezc3d.c3d()
+    c["parameters"]["POINT"]["RATE"]["value"] = [float(motion.fps)]
+    c["data"]["points"] = np.zeros((4, 0, pos.shape[0]))
+    c["data"]["rotations"] = m
+    c.add_parameter("ROTATION", "LABELS", [f"{n}_4X4" for n in motion.skeleton.names])
+    c.add_parameter("ROTATION", "RATE", [float(motion.fps)])
+    target = work / "seed-rotations.c3d"
+    c.write(str(target))
+    return [("walk-cycle.rotations.c3d", target.read_bytes(), {})]
 
 
 def run(cases: int, seed: int, corpus: Path = DEFAULT_CORPUS, readers=None, progress=None,
