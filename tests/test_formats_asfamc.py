@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from mocapterm import FormatError, io
+from mocapterm.errors import MocaptermWarning
 from mocapterm.formats.asfamc import find_asf, parse_asf, read_amc
 
 
@@ -174,3 +175,31 @@ def test_to_bvh_keeps_world_positions(corpus, tmp_path):
     back = io.load(tmp_path / "b.bvh")
     err = np.abs(back.world_positions(True) - m.world_positions(True)).max()
     assert err < 1e-4 * m.skeleton.rest_height()
+
+
+def test_asf_found_by_a_prefix_of_the_amc_name(corpus, tmp_path):
+    """charleston.asf beside charleston1.amc (and no file named like the take)."""
+    import shutil
+    import warnings
+    shutil.copyfile(corpus / "asfamc" / "backflip.asf", tmp_path / "charleston.asf")
+    shutil.copyfile(corpus / "asfamc" / "zombie.asf", tmp_path / "char.asf")      # shorter prefix
+    shutil.copyfile(corpus / "asfamc" / "zombie.asf", tmp_path / "other.asf")
+    amc = tmp_path / "charleston1.amc"
+    shutil.copyfile(corpus / "asfamc" / "backflip.amc", amc)
+    assert find_asf(amc, amc.read_bytes())[0].name == "charleston.asf"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", MocaptermWarning)       # its own skeleton: no warning
+        motion = io.load(amc)
+    assert motion.skeleton.meta["asf"].endswith("charleston.asf")
+    assert io.info(amc).frames == motion.n_frames
+
+
+def test_asf_found_as_the_only_one_in_the_folder(corpus, tmp_path):
+    import shutil
+    shutil.copyfile(corpus / "asfamc" / "backflip.asf", tmp_path / "skeleton.asf")
+    amc = tmp_path / "take.amc"
+    amc.write_bytes((corpus / "asfamc" / "backflip.amc").read_bytes().split(b"\n", 1)[1])   # no #!OML line
+    assert io.load(amc).skeleton.meta["asf"].endswith("skeleton.asf")
+    (tmp_path / "second.asf").write_bytes(b"")
+    with pytest.raises(FormatError, match="no skeleton file beside it"):
+        io.load(amc)
