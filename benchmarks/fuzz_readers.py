@@ -197,6 +197,74 @@ def _binary_float(raw, rng):
     return bytes(b)
 
 
+def _mcz_split(raw):
+    """(preamble fields, header dict, chunk entries, codec data, chunk bytes) of a .mcz,
+    or None where it does not parse (see docs/container.md)."""
+    import json
+    import struct
+    import zlib
+    from mocapterm.codecs import container as mcz
+    try:
+        magic, version, flags, head_len, _ = mcz._PREAMBLE.unpack_from(raw)
+        at = mcz._PREAMBLE.size
+        header = json.loads(zlib.decompress(raw[at:at + head_len]))
+        at += head_len
+        n = int(header["n_chunks"])
+        entries = [list(mcz._ENTRY.unpack_from(raw, at + i * mcz._ENTRY.size)) for i in range(n)]
+        at += n * mcz._ENTRY.size + 4
+        codec_data = raw[at:at + int(header["codec_data"]["size"])]
+        chunks = [raw[e[0]:e[0] + e[1]] for e in entries]
+    except Exception:  # noqa: BLE001 - not a well-formed seed: mutate it as bytes
+        return None
+    return (magic, version, flags), header, entries, codec_data, chunks
+
+
+def _mcz_join(pre, header, entries, codec_data, chunks) -> bytes:
+    """A .mcz from its parts with every checksum and offset made right again."""
+    import json
+    import struct
+    import zlib
+    from mocapterm.codecs import container as mcz
+    if isinstance(header, dict) and isinstance(header.get("codec_data"), dict):
+        header["codec_data"]["crc32"] = mcz._crc(codec_data)
+    text = header if isinstance(header, bytes) else json.dumps(header).encode()
+    head = zlib.compress(text)
+    at = mcz._PREAMBLE.size + len(head) + len(entries) * mcz._ENTRY.size + 4 + len(codec_data)
+    table = b""
+    for e, chunk in zip(entries, chunks):
+        table += mcz._ENTRY.pack(at, len(chunk), e[2], e[3], mcz._crc(chunk))
+        at += len(chunk)
+    return (mcz._PREAMBLE.pack(*pre, len(head), mcz._crc(head)) + head + table +
+            struct.pack("<I", mcz._crc(table)) + codec_data + b"".join(chunks))
+
+
+def _mcz_structured(raw, rng):
+    """A .mcz damaged inside its checksums: a header value, the codec data or a chunk
+    changed, then every checksum and offset fixed (so the decoders see the damage)."""
+    parts = _mcz_split(raw)
+    if parts is None:
+        return _flip(raw, rng)
+    pre, header, entries, codec_data, chunks = parts
+    kind = int(rng.integers(4))
+    if kind == 0:                                    # a header value replaced
+        keys = [k for k in header if k != "codec_data"]
+        key = keys[int(rng.integers(len(keys)))]
+        value = [None, -1, 0, 10 ** 12, 1e300, "x", [], {}, [[0] * 3] * 2, True][int(rng.integers(10))]
+        if isinstance(header[key], dict) and header[key] and rng.random() < 0.7:
+            sub = list(header[key])[int(rng.integers(len(header[key])))]
+            header[key][sub] = value
+        else:
+            header[key] = value
+    elif kind == 1:                                  # the header nested deeply
+        header = b'{"a":' * 50000 + b"1" + b"}" * 50000
+    elif kind == 2 and codec_data:
+        codec_data = _flip(codec_data, rng)
+    elif chunks:
+        i = int(rng.integers(len(chunks)))
+        chunks[i] = (_flip if rng.random() < 0.7 else _truncate)(chunks[i], rng)
+    return _mcz_join(pre, header, entries, codec_data, chunks)
+
+
 TEXT_MUTATIONS = ["flip", "truncate", "number", "claim", "nest", "repeat", "lines"]
 BINARY_MUTATIONS = ["flip", "truncate", "words", "float", "repeat", "words"]
 
@@ -205,11 +273,14 @@ def mutate(raw: bytes, reader: str, rng: np.random.Generator) -> tuple[str, byte
     """(the mutation's name, the damaged bytes)."""
     binary = reader in ("c3d", "mcz")
     kinds = BINARY_MUTATIONS if binary else TEXT_MUTATIONS
+    if reader == "mcz":
+        kinds = kinds + ["structured"] * 4          # most damage inside the checksums
     kind = kinds[int(rng.integers(len(kinds)))]
     if not raw:
         return kind, raw
     fn = {"flip": _flip, "truncate": _truncate, "number": _number, "claim": _claim,
-          "repeat": _repeat, "lines": _lines, "words": _binary_words, "float": _binary_float}.get(kind)
+          "repeat": _repeat, "lines": _lines, "words": _binary_words, "float": _binary_float,
+          "structured": _mcz_structured}.get(kind)
     return kind, (fn(raw, rng) if fn else _nest(raw, rng, reader))
 
 

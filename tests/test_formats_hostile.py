@@ -119,3 +119,24 @@ def test_amc_values_beyond_any_length_are_refused_at_their_frame(corpus, tmp_pat
     with pytest.raises(FormatError, match="beyond") as err:
         _read(fmt, path)
     assert err.value.line == raw.split(b"\n").index(b"1") + 2
+
+
+@pytest.mark.parametrize("header", [b'{"a":' * 100000 + b"1" + b"}" * 100000,
+                                    b'{"codec": "lossless", "params": [], "n_chunks": []}'])
+def test_mcz_header_nested_deeply_or_of_the_wrong_types(corpus, tmp_path, header):
+    """A header with a good checksum but no clip in it: the project's error, not a
+    RecursionError or a TypeError."""
+    import struct
+    import zlib
+    from mocapterm import io
+    from mocapterm.codecs import container
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        io.save(io.load(corpus / "bvh" / "walk-cycle.bvh"), tmp_path / "w.mcz", "mcz", codec="lossless")
+    raw = (tmp_path / "w.mcz").read_bytes()
+    magic, version, flags, head_len, _ = container._PREAMBLE.unpack_from(raw)
+    head = zlib.compress(header)
+    path = tmp_path / "bad.mcz"
+    path.write_bytes(container._PREAMBLE.pack(magic, version, flags, len(head), container._crc(head))
+                     + head + raw[container._PREAMBLE.size + head_len:])
+    _refused_by_both("mcz", path, "the header is not valid")

@@ -159,11 +159,13 @@ class McZFile:
             if inflate.unconsumed_tail or not inflate.eof:
                 raise ValueError("the compressed header is incomplete or too large")
             self.header = json.loads(text.decode("utf-8"))
+            if not (isinstance(self.header.get("params"), dict) and isinstance(self.header.get("codec"), str)):
+                raise ValueError("expected 'codec' text and 'params' an object")
             self.clip = self._clip_header(self.header)
-        except (ValueError, KeyError, TypeError, zlib.error) as exc:
-            raise self._err(f"the header is not valid: {exc}", at) from None
-        at += head_len
-        self.entries = self._table(at)
+            self.entries = self._table(at + head_len)      # its sizes come from the header
+        except (ValueError, KeyError, TypeError, AttributeError, zlib.error, RecursionError) as exc:
+            raise self._err(f"the header is not valid: {exc}" if not isinstance(exc, RecursionError)
+                            else "the header is not valid: nested too deeply", at) from None
 
     def _clip_header(self, h: dict) -> ClipHeader:
         s = h["skeleton"]
