@@ -201,7 +201,6 @@ def _mcz_split(raw):
     """(preamble fields, header dict, chunk entries, codec data, chunk bytes) of a .mcz,
     or None where it does not parse (see docs/container.md)."""
     import json
-    import struct
     import zlib
     from mocapterm.codecs import container as mcz
     try:

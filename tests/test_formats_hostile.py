@@ -126,7 +126,6 @@ def test_amc_values_beyond_any_length_are_refused_at_their_frame(corpus, tmp_pat
 def test_mcz_header_nested_deeply_or_of_the_wrong_types(corpus, tmp_path, header):
     """A header with a good checksum but no clip in it: the project's error, not a
     RecursionError or a TypeError."""
-    import struct
     import zlib
     from mocapterm import io
     from mocapterm.codecs import container
