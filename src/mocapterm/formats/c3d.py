@@ -11,6 +11,8 @@ Tolerated, with a warning: no parameter section (labels M1.., unit inferred from
 height), POINT:DATA_START disagreeing with the header (the header wins), fewer frames in
 the file than the header says (what is there is read), missing or repeated labels.
 Writing uses the pure-Python ``c3d`` package's writer: Intel floating point, no analog.
+A file of segment rotations (a ROTATION group) and no points reads as a Motion instead
+(``c3d_rotations``: markerless output such as Theia3D's).
 """
 
 from __future__ import annotations
@@ -296,7 +298,7 @@ def write_c3d(markers: Markers, path: str | os.PathLike) -> None:
 
 class C3DFormat(FormatPlugin):
     name = "c3d"
-    description = "C3D 3D point data (all processor types): read, write"
+    description = "C3D 3D point data (all processor types; segment rotations as a skeleton): read, write"
     extensions = (".c3d",)
     kind = "markers"
     writes = ("markers",)
