@@ -32,6 +32,7 @@ def test_every_reader_is_fuzzed(fuzz, corpus, tmp_path):
     assert {"acl-sjson", "amc", "asf", "ase", "bvh", "c3d", "mcz", "trc"} <= set(seeds)
 
 
+@pytest.mark.slow
 def test_a_few_hundred_mutations_end_cleanly(fuzz, corpus):
     report = fuzz.run(cases=200, seed=7, corpus=corpus)
     bad = [f"{r.reader} {r.seed_file} {r.mutation}: {r.outcome}: {r.detail}" for r in report.bad]

@@ -63,6 +63,7 @@ def test_bvh_hierarchy_steps_are_linear():
     assert ratio < LINEAR
 
 
+@pytest.mark.slow
 def test_bvh_hierarchy_memory_is_a_small_multiple_of_the_file(tmp_path):
     """Tokens are not kept as Python objects (25 times the file, 2.4 GB for 65 MB)."""
     peaks = []
@@ -82,6 +83,7 @@ def test_bvh_hierarchy_memory_is_a_small_multiple_of_the_file(tmp_path):
     assert peaks[1] < LINEAR * peaks[0]
 
 
+@pytest.mark.slow
 def test_bvh_40000_nested_joints_read(tmp_path):
     path = tmp_path / "deep.bvh"
     path.write_bytes(_bvh_chain(40000))
@@ -193,6 +195,7 @@ def test_asf_chain_steps_are_linear(tmp_path):
     assert _ratio(steps, _asf_chain, 300) < LINEAR
 
 
+@pytest.mark.slow
 def test_asf_chain_of_40000_bones_reads(tmp_path):
     path = tmp_path / "deep.asf"
     path.write_bytes(_asf_chain(40000))
