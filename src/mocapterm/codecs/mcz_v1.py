@@ -50,6 +50,8 @@ def read_v1(read, file_size: int):
         cd_size, cd_crc = int(cd["size"]), int(cd["crc32"])
         params, codec = dict(h["params"]), str(h["codec"])
         source = dict(h.get("source") or {})
+    except RecursionError:          # a JSON header nested thousands deep, checksum and all
+        raise HeaderError("the header is not valid: nested too deeply", at) from None
     except (ValueError, KeyError, TypeError, AttributeError, zlib.error) as exc:
         raise HeaderError(f"the header is not valid: {exc}", at) from None
     at += head_len
