@@ -124,18 +124,12 @@ def test_amc_values_beyond_any_length_are_refused_at_their_frame(corpus, tmp_pat
 @pytest.mark.parametrize("header", [b'{"a":' * 100000 + b"1" + b"}" * 100000,
                                     b'{"codec": "lossless", "params": [], "n_chunks": []}'])
 def test_mcz_header_nested_deeply_or_of_the_wrong_types(corpus, tmp_path, header):
-    """A header with a good checksum but no clip in it: the project's error, not a
-    RecursionError or a TypeError."""
+    """A version-1 (JSON) header with a good checksum but no clip in it: the project's
+    error, not a RecursionError or a TypeError."""
     import zlib
-    from mocapterm import io
-    from mocapterm.codecs import container
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        io.save(io.load(corpus / "bvh" / "walk-cycle.bvh"), tmp_path / "w.mcz", "mcz", codec="lossless")
-    raw = (tmp_path / "w.mcz").read_bytes()
-    magic, version, flags, head_len, _ = container._PREAMBLE.unpack_from(raw)
+    from mocapterm.codecs import container, mcz_v1
     head = zlib.compress(header)
     path = tmp_path / "bad.mcz"
-    path.write_bytes(container._PREAMBLE.pack(magic, version, flags, len(head), container._crc(head))
-                     + head + raw[container._PREAMBLE.size + head_len:])
+    path.write_bytes(mcz_v1.PREAMBLE.pack(container.MAGIC, 1, 0, len(head), container._crc(head))
+                     + head + b"\0" * 64)
     _refused_by_both("mcz", path, "the header is not valid")
