@@ -360,8 +360,23 @@ def _call(reader: str, path: Path, which: str) -> dict:
             "warned": any(issubclass(w.category, MocaptermWarning) for w in caught)}
 
 
+def _address_space() -> int:
+    """This process's address space in bytes (what RLIMIT_AS counts)."""
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[0]) * resource.getpagesize()
+
+
+def _resident() -> int:
+    """This process's resident memory in bytes."""
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * resource.getpagesize()
+
+
 def _child(reader: str, path: Path, which: str, wfd: int) -> None:
-    resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
+    # A case may take MEMORY_LIMIT beyond what the forked process already holds: forked
+    # from a large process (a test runner with the whole suite imported) it holds a lot.
+    limit = _address_space() + MEMORY_LIMIT
+    resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
     cpu = int(TIME_LIMIT_S) + 2          # the kernel stops a reader that spins past it
     resource.setrlimit(resource.RLIMIT_CPU, (cpu, cpu))
     try:
@@ -375,10 +390,11 @@ def _child(reader: str, path: Path, which: str, wfd: int) -> None:
 
 def run_call(reader: str, path: Path, which: str, time_limit: float = TIME_LIMIT_S) -> dict:
     """One read ("read" or "read_info") of `path` in a forked child, with its outcome,
-    CPU seconds and peak resident MB. The limit is on CPU time (the machine is shared: a
+    CPU seconds and peak resident MB beyond what the child inherited. The limit is on CPU time (the machine is shared: a
     busy neighbour must not make a case "slow"); a child still running after four times
     the limit on the clock (blocked, not computing) is killed and over time too."""
     rfd, wfd = os.pipe()
+    inherited_mb = _resident() / 2**20       # the child starts with these pages
     pid = os.fork()
     if pid == 0:
         os.close(rfd)
@@ -398,7 +414,8 @@ def run_call(reader: str, path: Path, which: str, time_limit: float = TIME_LIMIT
         os.kill(pid, signal.SIGKILL)
     _, status, usage = os.wait4(pid, 0)
     os.close(rfd)
-    seconds, peak_mb = usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1024
+    seconds = usage.ru_utime + usage.ru_stime
+    peak_mb = max(0.0, usage.ru_maxrss / 1024 - inherited_mb)     # what the case itself took
     if chunk is None or seconds > time_limit or (os.WIFSIGNALED(status) and os.WTERMSIG(status) == signal.SIGXCPU):
         result = {"outcome": "time", "detail": f"{seconds:.1f} s of CPU", "summary": {}, "warned": False}
     elif not payload:
