@@ -1,0 +1,359 @@
+"""The Dask engine: the same per-file tasks on an existing Dask distributed cluster.
+
+``DaskEngine(address, limits)`` connects a ``distributed.Client`` to a running scheduler
+(``dask scheduler``; see docs/scale.md) and has the shape of every engine: ``run(tasks,
+cancel)`` yields one :class:`Outcome` per task as each completes. This process stays the
+only one that writes the catalogue, the ledger and the report: the workers compute and
+send back each outcome (a few hundred bytes), not data to merge.
+
+- **Connecting.** An address nothing answers on is one UsageError within the connect
+  timeout (5 s), and so is a scheduler without workers, or a worker that cannot import
+  mocapterm or has another version of it.
+- **In flight.** At most ``in_flight_per_thread`` (3) tasks a worker thread are on the
+  cluster at once; the next is submitted as one completes, so 10^5 files never all go
+  to the scheduler, and the client's memory stays bounded. The cluster's threads are
+  counted again every few seconds (workers that join are used).
+- **A lost worker.** A worker that dies (killed, a crash, its nanny stopping it past its
+  ``--memory-limit``) costs the scheduler's retries: its tasks run again on other workers,
+  up to ``distributed.scheduler.allowed-failures`` (3) deaths a task, after which the task
+  is one failed outcome naming the cause (KilledWorker). A task that raises outside its own
+  body (the worker cannot unpickle it) is retried ``retries`` times (Dask's ``retries=``).
+- **The time limit** is a client-side deadline per task: its clock starts when the task is
+  estimated to start running (when it is submitted while fewer tasks than the cluster's
+  threads run, else when a running task ends). Past it the future is cancelled and the
+  outcome says the limit. Python cannot stop a running thread, and Dask keeps counting a
+  cancelled task's thread as busy until its function returns, so the engine then asks the
+  nanny of the worker running it to restart that worker (the worker's other tasks run again
+  elsewhere). A worker without a nanny (``dask worker --no-nanny``) is left alone: its
+  thread runs on until the function returns and its result is dropped.
+- **The memory limit** is the Dask worker's own: ``dask worker --memory-limit SIZE`` with
+  its nanny, which restarts a worker past 95% of it (then the lost-worker rule above).
+  ``Limits.memory_bytes`` is not applied on Dask workers: a per-task address-space cap
+  would cap the whole worker process and every thread in it.
+- **Cancel** stops submitting, cancels the tasks not yet started and yields the outcomes of
+  the ones running; leaving the iterator early cancels everything still on the cluster.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import socket
+import threading
+import time
+import uuid
+from collections import deque
+from collections.abc import Iterable, Iterator
+
+from ..errors import UsageError
+from .jobs import Limits, Outcome, Task, internal_error, run_inline
+
+CONNECT_TIMEOUT_S = 5.0
+RETRIES = 2                     # a task that raises on a worker; a lost worker is the scheduler's
+IN_FLIGHT_PER_THREAD = 3
+DEFAULT_PORT = 8786             # dask scheduler's default
+INSTALL_HINT = "pip install 'mocapterm[dask]'"
+_POLL_S = 0.25                  # the longest wait between looks at deadlines and cancel
+_RECOUNT_S = 5.0                # how often the cluster's threads are counted again
+_NO_WORKERS_S = 30.0            # how long a run waits for a cluster that lost every worker
+
+
+def run_task(task: Task) -> Outcome:
+    """A task's body on a Dask worker: its outcome, also when it runs out of memory."""
+    try:
+        return run_inline(task)
+    except MemoryError:
+        return Outcome(task.key, error="ran out of memory on its Dask worker")
+
+
+def mocapterm_version() -> str:
+    """The mocapterm version a worker runs (the engine checks them when it connects)."""
+    from .. import __version__
+    return __version__
+
+
+def load_distributed():
+    """The ``distributed`` module, or the one-line UsageError that says how to install it."""
+    try:
+        import distributed
+    except ImportError:
+        raise UsageError("running on a Dask scheduler needs Dask's distributed package: "
+                         f"{INSTALL_HINT}") from None
+    return distributed
+
+
+def connect(address: str, timeout_s: float = CONNECT_TIMEOUT_S):
+    """A ``distributed.Client`` of the scheduler at ``address``; UsageError in one line
+    (within ``timeout_s``) when it cannot be reached."""
+    distributed = load_distributed()
+    _check_reachable(address, timeout_s)
+    try:
+        return distributed.Client(address, timeout=timeout_s, set_as_default=False)
+    except (OSError, ValueError, TimeoutError) as exc:
+        raise UsageError(f"cannot connect to the Dask scheduler at {address}: {_one_line(exc)}") from None
+
+
+def _check_reachable(address: str, timeout_s: float) -> None:
+    """Refuse an address before a Client is made for it: a Client that fails to connect
+    leaves a thread behind that delays the exit and prints its own traceback."""
+    from distributed.comm.addressing import parse_address, parse_host_port
+    try:
+        scheme, location = parse_address(address)
+        host, port = parse_host_port(location, DEFAULT_PORT)
+    except (ValueError, TypeError) as exc:
+        raise UsageError(f"--scheduler expects tcp://HOST:PORT, got {address!r} ({_one_line(exc)})") from None
+    if scheme not in ("tcp", "tls"):
+        return                  # other transports: the Client's own timeout applies
+    try:
+        with socket.create_connection((host, port), timeout=timeout_s):
+            pass
+    except OSError as exc:
+        why = "no answer within {:g} s".format(timeout_s) if isinstance(exc, TimeoutError) else (
+            exc.strerror or _one_line(exc))
+        raise UsageError(f"cannot reach the Dask scheduler at {address}: {why} "
+                         "(is `dask scheduler` running there?)") from None
+
+
+class DaskEngine:
+    """The tasks of a batch on the Dask cluster whose scheduler is at ``address`` (see the
+    module docstring for retries, limits and cancelling). ``workers`` is the cluster's
+    threads: how many tasks run at once."""
+
+    name = "dask"
+
+    def __init__(self, address: str, limits: Limits | None = None, *,
+                 connect_timeout_s: float = CONNECT_TIMEOUT_S, retries: int = RETRIES,
+                 in_flight_per_thread: int = IN_FLIGHT_PER_THREAD):
+        self.address = address
+        self.limits = limits or Limits.default(1)
+        self.retries = retries
+        self.in_flight_per_thread = max(1, in_flight_per_thread)
+        self._distributed = load_distributed()
+        self._client = connect(address, connect_timeout_s)
+        try:
+            self.workers = self._count_threads(connect_timeout_s)
+            self._check_versions()
+        except BaseException:
+            self._client.close()
+            raise
+        run = uuid.uuid4().hex[:12]             # keys unique on a cluster other clients share
+        self._keys = (f"mocapterm-{run}-{n}" for n in itertools.count())
+        self._restarts: list[threading.Thread] = []
+
+    # --- the cluster -----------------------------------------------------------------------
+
+    def _count_threads(self, wait_s: float) -> int:
+        """The cluster's worker threads, waiting up to ``wait_s`` for a first worker."""
+        threads = sum(self._client.nthreads().values())
+        if threads:
+            return threads
+        try:
+            self._client.wait_for_workers(1, timeout=wait_s)
+        except TimeoutError:
+            raise UsageError(f"the Dask scheduler at {self.address} has no workers "
+                             f"(start some with `dask worker {self.address}`)") from None
+        return max(1, sum(self._client.nthreads().values()))
+
+    def _check_versions(self) -> None:
+        """Every worker imports mocapterm, at this process's version."""
+        mine = mocapterm_version()
+        for worker, theirs in self._client.run(mocapterm_version, on_error="return").items():
+            if isinstance(theirs, BaseException):
+                raise UsageError(f"the Dask worker {worker} cannot run mocapterm ({_one_line(theirs)}): "
+                                 f"install mocapterm {mine} on every worker")
+            if theirs != mine:
+                raise UsageError(f"the Dask worker {worker} has mocapterm {theirs}, this process "
+                                 f"{mine}: install the same version on every worker")
+
+    # --- running ---------------------------------------------------------------------------
+
+    def run(self, tasks: Iterable[Task], cancel: threading.Event | None = None) -> Iterator[Outcome]:
+        """Yield one Outcome per task as each completes (see the module docstring)."""
+        flight = _Flight(self.limits.timeout_s, self.workers)
+        done = self._distributed.as_completed(loop=self._client.loop, with_results=True,
+                                              raise_errors=False)
+        source, recounted = iter(tasks), time.monotonic()
+        try:
+            while True:
+                if cancel is not None and cancel.is_set():
+                    self._cancel(flight.drop_unstarted())
+                    source = iter(())
+                else:
+                    self._submit(source, flight, done)
+                if not flight:
+                    return
+                for future, result in _ready(done, flight.wait_s()):
+                    task = flight.pop(future.key)
+                    if task is not None:            # else it was already timed out
+                        yield self._outcome(task, future, result)
+                yield from self._expire(flight)
+                if time.monotonic() - recounted > _RECOUNT_S:
+                    flight.threads = self.workers = self._recount()
+                    recounted = time.monotonic()
+        finally:
+            self._cancel(flight.drop_all())
+
+    def _submit(self, source: Iterator[Task], flight: "_Flight", done) -> None:
+        room = self.workers * self.in_flight_per_thread - len(flight)
+        for task in itertools.islice(source, max(0, room)):
+            future = self._client.submit(run_task, task, key=next(self._keys),
+                                         retries=self.retries, pure=False)
+            flight.add(future.key, task, future)
+            done.add(future)
+
+    def _outcome(self, task: Task, future, result) -> Outcome:
+        """The Outcome of a completed future (``result``: what as_completed fetched)."""
+        if future.status == "finished" and isinstance(result, Outcome):
+            return result
+        if future.status == "error":
+            _, exc, tb = result
+            import traceback
+            return Outcome(task.key, error=self._failure(exc),
+                           detail="".join(traceback.format_exception(type(exc), exc, tb)))
+        if future.status == "cancelled":
+            return Outcome(task.key, error="cancelled on the Dask cluster")
+        return Outcome(task.key, error=f"its result was lost on the Dask cluster ({future.status})")
+
+    def _failure(self, exc: BaseException) -> str:
+        """One line for a task that failed outside its own body."""
+        if isinstance(exc, self._distributed.KilledWorker):
+            return (f"its Dask worker died {exc.allowed_failures + 1} times while running it "
+                    f"(killed, crashed or past the worker's --memory-limit; the last was "
+                    f"{exc.last_worker.address}): see the worker's log")
+        if isinstance(exc, ImportError):
+            return (f"the Dask worker cannot run it ({_one_line(exc)}): install mocapterm "
+                    f"{mocapterm_version()} on every worker")
+        return "the Dask worker failed to run it: " + internal_error(exc)
+
+    def _expire(self, flight: "_Flight") -> Iterator[Outcome]:
+        """Time out the tasks past their deadline, and restart the workers running them."""
+        overdue = flight.overdue()
+        if not overdue:
+            return
+        stuck = self._workers_running(overdue)
+        tasks = [flight.pop(key, keep=True) for key in overdue]
+        self._cancel([future for _, future in tasks])
+        self._restart(stuck)
+        for task, _ in tasks:
+            yield Outcome(task.key, error=self.limits.describe_timeout())
+
+    def _workers_running(self, keys: list[str]) -> list[str]:
+        wanted = set(keys)
+        return sorted(w for w, running in self._client.processing().items() if wanted & set(running))
+
+    def _restart(self, workers: list[str]) -> None:
+        """Restart the workers that have a nanny (the only way to free a thread that runs
+        on past its time limit); a worker without one is left as it is."""
+        if not workers:
+            return
+        info = self._client.scheduler_info(n_workers=-1).get("workers", {})
+        with_nanny = [w for w in workers if info.get(w, {}).get("nanny")]
+        if with_nanny:      # in the background: a restart waits seconds for the stuck thread
+            thread = threading.Thread(target=self._client.restart_workers, args=(with_nanny,),
+                                      kwargs={"raise_for_error": False}, daemon=True)
+            thread.start()
+            self._restarts.append(thread)
+
+    def _recount(self) -> int:
+        threads = sum(self._client.nthreads().values())
+        if threads:
+            return threads
+        try:
+            self._client.wait_for_workers(1, timeout=_NO_WORKERS_S)
+        except TimeoutError:
+            raise UsageError(f"the Dask scheduler at {self.address} has no workers left; "
+                             "what finished is kept") from None
+        return max(1, sum(self._client.nthreads().values()))
+
+    def _cancel(self, futures: list) -> None:
+        if futures:
+            try:
+                self._client.cancel(futures, force=True)
+            except Exception:       # the scheduler is gone: nothing left to cancel there
+                pass
+
+    def close(self) -> None:
+        """Disconnect from the scheduler (the cluster keeps running)."""
+        for thread in self._restarts:
+            thread.join(timeout=30)
+        self._client.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+class _Flight:
+    """The tasks on the cluster, by Dask key: their futures, and clocks for the time limit.
+
+    A task's clock starts when it is estimated to start running: when fewer tasks than the
+    cluster's threads have a running clock, the oldest waiting task's starts (the scheduler
+    hands tasks out in the order they were submitted)."""
+
+    def __init__(self, timeout_s: float | None, threads: int):
+        self.timeout_s = timeout_s
+        self.threads = threads
+        self.tasks: dict[str, tuple[Task, object]] = {}
+        self.waiting: deque[str] = deque()          # keys whose clock has not started
+        self.deadlines: dict[str, float] = {}       # keys estimated running -> deadline
+
+    def __len__(self) -> int:
+        return len(self.tasks)
+
+    def add(self, key: str, task: Task, future) -> None:
+        self.tasks[key] = (task, future)
+        self.waiting.append(key)
+        self._start_clocks()
+
+    def pop(self, key: str, keep: bool = False):
+        """Forget a task: its Task (or (Task, future) with ``keep``); None if unknown."""
+        entry = self.tasks.pop(key, None)
+        self.deadlines.pop(key, None)
+        self._start_clocks()
+        if entry is None:
+            return None
+        return entry if keep else entry[0]
+
+    def _start_clocks(self) -> None:
+        deadline = time.monotonic() + self.timeout_s if self.timeout_s else math.inf
+        while self.waiting and len(self.deadlines) < self.threads:
+            key = self.waiting.popleft()
+            if key in self.tasks:
+                self.deadlines[key] = deadline
+
+    def overdue(self) -> list[str]:
+        now = time.monotonic()
+        return [key for key, deadline in self.deadlines.items() if deadline <= now]
+
+    def wait_s(self) -> float:
+        """How long to wait for results before looking at the deadlines again."""
+        first = min(self.deadlines.values(), default=math.inf)
+        return max(0.0, min(_POLL_S, first - time.monotonic()))
+
+    def drop_unstarted(self) -> list:
+        """Forget the tasks whose clock has not started; their futures (to cancel)."""
+        keys = [k for k in self.waiting if k in self.tasks]
+        self.waiting.clear()
+        return [self.tasks.pop(k)[1] for k in keys]
+
+    def drop_all(self) -> list:
+        futures = [future for _, future in self.tasks.values()]
+        self.tasks.clear()
+        self.waiting.clear()
+        self.deadlines.clear()
+        return futures
+
+
+def _ready(done, wait_s: float) -> list:
+    """The (future, result) pairs completed so far, waiting up to ``wait_s`` for a first.
+    The check and the wait hold as_completed's condition, so no completion is missed."""
+    with done.thread_condition:
+        if not done.has_ready() and wait_s > 0:
+            done.thread_condition.wait(wait_s)
+    return done.next_batch(block=False)
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__

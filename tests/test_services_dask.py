@@ -1,0 +1,204 @@
+"""The Dask engine against the local one, on a two-worker LocalCluster this module starts
+on localhost: the same catalogue rows, report rows and .mcz bytes; a failing file, a task
+past the time limit and a lost worker each one failed outcome; a bad address one line."""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import os
+import shutil
+import sqlite3
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from .conftest import corpus_files
+from mocapterm.errors import UsageError
+from mocapterm.services import AppContext, Limits, Task
+from mocapterm.services.compression import CompressRequest, compress, report
+
+distributed = pytest.importorskip("distributed")
+dask_engine = pytest.importorskip("mocapterm.services.dask_engine")
+
+# Small real files (fast to compress; t-pose.bvh lacks ROOT and reads with a warning), one
+# a format reads but not as a skeleton (C3D), and two bad ones: an empty TRC, and
+# walk-cycle.bvh cut inside its hierarchy (made by the archive fixture).
+GOOD = [("bvh", "walk-cycle.bvh"), ("bvh", "Swagger2.bvh"), ("bvh", "rest.bvh"),
+        ("bvh", "t-pose.bvh"), ("c3d", "others__MyCube.c3d")]
+BAD = [("trc", "Empty.trc")]
+TRUNCATED = "bvh/truncated.bvh"
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    """Two worker processes of one thread each; a worker lost twice fails its task. A task
+    goes to a worker only when a thread is free there (saturation 1.0, as docs/scale.md
+    advises), so a worker that dies takes no queued task with it."""
+    import dask
+    with dask.config.set({"distributed.scheduler.allowed-failures": 1,
+                          "distributed.scheduler.worker-saturation": 1.0}):
+        cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                           host="127.0.0.1", dashboard_address=None, silence_logs=logging.CRITICAL)
+    yield cluster
+    cluster.close()
+
+
+@pytest.fixture(scope="module")
+def address(cluster) -> str:
+    return cluster.scheduler_address
+
+
+@pytest.fixture(scope="module")
+def archive(tmp_path_factory, corpus) -> Path:
+    root = tmp_path_factory.mktemp("dask") / "archive"
+    for folder, name in GOOD + BAD:
+        found = corpus_files(folder, name)
+        assert found, f"the corpus has no {folder}/{name}"
+        (root / folder).mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(found[0], root / folder / name)
+    (root / TRUNCATED).write_bytes((root / "bvh" / "walk-cycle.bvh").read_bytes()[:300])
+    return root
+
+
+def _engines(address):
+    return {"local": AppContext().with_runner(jobs=2),
+            "dask": AppContext().with_runner(scheduler=address)}
+
+
+def _catalogue_rows(path: Path) -> list[tuple]:
+    db = sqlite3.connect(path)
+    try:
+        columns = [c[1] for c in db.execute("PRAGMA table_info(clips)")
+                   if c[1] not in ("id", "scanned_at", "deleted_at")]
+        rows = db.execute(f"SELECT {', '.join(columns)} FROM clips ORDER BY path").fetchall()
+        text = db.execute("SELECT c.path, t.joint_names, t.warnings FROM clips c "
+                          "JOIN clip_text t ON t.id = c.id ORDER BY c.path").fetchall()
+    finally:
+        db.close()
+    return rows + text
+
+
+def test_scan_gives_the_same_catalogue_rows(address, archive, tmp_path):
+    from mocapterm.library import scan
+    rows = {}
+    for name, ctx in _engines(address).items():
+        catalog = tmp_path / f"{name}.sqlite"
+        result = scan(archive, catalog, ctx=ctx)
+        assert result.found == len(GOOD) + len(BAD) + 1, name
+        assert sorted(result.error_paths) == [TRUNCATED, "trc/Empty.trc"], name
+        rows[name] = _catalogue_rows(catalog)
+    assert rows["dask"] == rows["local"]
+    assert len(rows["local"]) == 2 * (len(GOOD) + len(BAD) + 1)
+
+
+def test_lossless_report_gives_the_same_rows(address, archive):
+    timeless = lambda row: dataclasses.replace(row, encode_s=0.0, decode_s=0.0)   # noqa: E731
+    rows = {name: [timeless(r) for r in report(ctx, [archive], ["lossless"])]
+            for name, ctx in _engines(address).items()}
+    assert rows["dask"] == rows["local"]
+    failed = [Path(r.path).name for r in rows["local"] if r.error]
+    assert failed == ["truncated.bvh"]      # the one bad skeleton file; the others have sizes
+    assert all(r.payload_bytes > 0 for r in rows["local"] if not r.error)
+
+
+def test_compress_writes_the_same_containers(address, archive, tmp_path):
+    outputs, results = {}, {}
+    for name, ctx in _engines(address).items():
+        out = tmp_path / name
+        batch = compress(ctx, CompressRequest(inputs=(archive,), output=out))
+        results[name] = sorted((Path(r.path).name, r.status, r.message) for r in batch)
+        outputs[name] = {p.relative_to(out): p.read_bytes() for p in out.rglob("*.mcz")}
+    assert results["dask"] == results["local"]
+    assert outputs["dask"] == outputs["local"]
+    assert [r[:2] for r in results["dask"] if r[1] != "done"] == [("truncated.bvh", "failed")]
+    assert len(outputs["dask"]) == 4        # every good skeleton file (the C3D holds markers)
+
+
+def test_a_task_past_the_time_limit_fails_alone(address):
+    tasks = [Task("slow", time.sleep, (60,))] + [Task(f"quick{i}", abs, (-i,)) for i in range(8)]
+    start = time.monotonic()
+    with dask_engine.DaskEngine(address, Limits(timeout_s=1.0)) as engine:
+        outcomes = {o.key: o for o in engine.run(tasks)}
+    assert time.monotonic() - start < 30        # the sleeping thread was not waited for
+    assert "time limit of 1 s" in outcomes["slow"].error
+    assert [(outcomes[f"quick{i}"].value, outcomes[f"quick{i}"].error) for i in range(8)] == [
+        (i, None) for i in range(8)]
+    _wait_for_workers(address, 2)
+
+
+def test_a_lost_worker_fails_its_task_alone(address):
+    tasks = [Task(f"quick{i}", abs, (-i,)) for i in range(4)] + [Task("dies", os._exit, (1,))]
+    with dask_engine.DaskEngine(address, Limits(timeout_s=60)) as engine:
+        outcomes = {o.key: o for o in engine.run(tasks)}
+    error = outcomes["dies"].error
+    assert "worker died 2 times" in error and "\n" not in error
+    assert [(outcomes[f"quick{i}"].value, outcomes[f"quick{i}"].error) for i in range(4)] == [
+        (i, None) for i in range(4)]
+    _wait_for_workers(address, 2)
+
+
+def test_tasks_in_flight_stay_bounded(address):
+    pulled = 0
+
+    def tasks():
+        nonlocal pulled
+        for i in range(60):
+            pulled += 1
+            yield Task(str(i), abs, (-i,))
+
+    with dask_engine.DaskEngine(address, Limits(timeout_s=60), in_flight_per_thread=2) as engine:
+        bound = engine.workers * 2
+        seen = 0
+        for _ in engine.run(tasks()):
+            assert pulled - seen <= bound
+            seen += 1
+    assert seen == pulled == 60
+
+
+def test_cancel_stops_submitting(address):
+    cancel = threading.Event()
+    tasks = [Task(str(i), time.sleep, (0.2,)) for i in range(40)]
+    with dask_engine.DaskEngine(address, Limits(timeout_s=60)) as engine:
+        outcomes = []
+        for outcome in engine.run(tasks, cancel):
+            outcomes.append(outcome)
+            cancel.set()
+    assert 1 <= len(outcomes) <= engine.workers + 1
+    assert all(o.ok for o in outcomes)
+
+
+def test_an_unreachable_scheduler_is_one_line():
+    start = time.monotonic()
+    with pytest.raises(UsageError, match="cannot reach the Dask scheduler at tcp://127.0.0.1:1"):
+        dask_engine.DaskEngine("tcp://127.0.0.1:1", connect_timeout_s=2)
+    with pytest.raises(UsageError, match="expects tcp://HOST:PORT"):
+        dask_engine.DaskEngine("tcp://127.0.0.1:port")
+    assert time.monotonic() - start < 5
+
+
+def test_the_command_with_a_bad_scheduler_prints_one_line(archive, tmp_path):
+    env = dict(os.environ, MOCAPTERM_SCHEDULER="tcp://127.0.0.1:1")
+    done = subprocess.run([sys.executable, "-m", "mocapterm", "compress", str(archive),
+                           "-o", str(tmp_path / "out")],
+                          capture_output=True, text=True, env=env, timeout=60)
+    assert done.returncode != 0
+    assert done.stderr.strip().splitlines() == [
+        "error: cannot reach the Dask scheduler at tcp://127.0.0.1:1: Connection refused "
+        "(is `dask scheduler` running there?)"]
+
+
+def test_without_dask_the_error_names_the_extra(monkeypatch):
+    monkeypatch.setitem(sys.modules, "distributed", None)      # import distributed fails
+    with pytest.raises(UsageError, match=r"pip install 'mocapterm\[dask\]'"):
+        dask_engine.DaskEngine("tcp://127.0.0.1:8786")
+
+
+def _wait_for_workers(address: str, n: int) -> None:
+    """The next test starts with the whole cluster (a restarted worker takes seconds)."""
+    with distributed.Client(address, set_as_default=False) as client:
+        client.wait_for_workers(n, timeout=60)
