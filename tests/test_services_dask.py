@@ -43,7 +43,10 @@ def cluster():
     with dask.config.set({"distributed.scheduler.allowed-failures": 1,
                           "distributed.scheduler.worker-saturation": 1.0}):
         cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                           host="127.0.0.1", dashboard_address=None, silence_logs=logging.CRITICAL)
+                                           host="127.0.0.1", dashboard_address=None,
+                                           # its HTTP routes on a free port of localhost only
+                                           scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+                                           silence_logs=logging.CRITICAL)
     yield cluster
     cluster.close()
 
@@ -190,6 +193,13 @@ def test_the_command_with_a_bad_scheduler_prints_one_line(archive, tmp_path):
     assert done.stderr.strip().splitlines() == [
         "error: cannot reach the Dask scheduler at tcp://127.0.0.1:1: Connection refused "
         "(is `dask scheduler` running there?)"]
+
+
+def test_a_worker_with_another_version_is_refused(address, monkeypatch):
+    import mocapterm
+    monkeypatch.setattr(mocapterm, "__version__", "0.0.0-other")   # this process only
+    with pytest.raises(UsageError, match=r"has mocapterm \S+, this process 0.0.0-other"):
+        dask_engine.DaskEngine(address)
 
 
 def test_without_dask_the_error_names_the_extra(monkeypatch):
