@@ -175,6 +175,24 @@ def test_cancel_stops_submitting(address):
     assert all(o.ok for o in outcomes)
 
 
+@pytest.mark.parametrize("engine", ["local", "dask"])
+def test_the_next_task_runs_while_the_caller_uses_an_outcome(engine, address, tmp_path):
+    """A caller that takes its time over an outcome (a catalogue commit) does not keep the
+    workers idle: the next task was handed out before the outcome was."""
+    from mocapterm.services.local import LocalEngine
+    marker = tmp_path / "second-started"
+    tasks = [Task("first", abs, (-1,)), Task("second", Path.touch, (marker,))]
+    runner = (LocalEngine(1, Limits(timeout_s=60)) if engine == "local"
+              else dask_engine.DaskEngine(address, Limits(timeout_s=60)))
+    with runner:
+        outcomes = runner.run(tasks)
+        assert next(outcomes).key == "first"
+        time.sleep(2.0)                     # the caller's work on the first outcome
+        caller_done = time.time()
+        assert [o.key for o in outcomes] == ["second"]
+    assert marker.stat().st_mtime < caller_done - 1.0     # it ran during the caller's 2 s
+
+
 def test_an_unreachable_scheduler_is_one_line():
     start = time.monotonic()
     with pytest.raises(UsageError, match="cannot reach the Dask scheduler at tcp://127.0.0.1:1"):

@@ -99,23 +99,29 @@ class LocalEngine:
         queue = deque(tasks)
         running: list[_Worker] = []
         try:
-            while True:
-                while queue and len(running) < self.workers and not _set(cancel):
-                    worker = self._idle.pop() if self._idle else _Worker(self._context, self.limits)
-                    worker.give(queue.popleft(), self.limits.timeout_s)
-                    running.append(worker)
-                if not running:
-                    return
-                for outcome, worker, reusable in self._collect(running):
+            self._hand_out(queue, running, cancel)
+            while running:
+                finished = self._collect(running)
+                for _, worker, reusable in finished:
                     running.remove(worker)
                     if reusable:
                         self._idle.append(worker)
                     else:
                         worker.stop(kill=True)
+                # The next tasks go out before the outcomes are used: a worker does not sit
+                # idle while the caller records a result (a catalogue commit, a ledger line).
+                self._hand_out(queue, running, cancel)
+                for outcome, _, _ in finished:
                     yield outcome
         finally:
             for worker in running:
                 worker.stop(kill=True)
+
+    def _hand_out(self, queue: deque, running: list[_Worker], cancel) -> None:
+        while queue and len(running) < self.workers and not _set(cancel):
+            worker = self._idle.pop() if self._idle else _Worker(self._context, self.limits)
+            worker.give(queue.popleft(), self.limits.timeout_s)
+            running.append(worker)
 
     def _collect(self, running: list[_Worker]) -> list[tuple[Outcome, _Worker, bool]]:
         """Wait a little for results, deaths and deadlines: (outcome, worker, reusable)."""
