@@ -2,19 +2,28 @@
 workers and on a two-worker Dask cluster on this machine, over a synthetic archive of hard
 links.
 
-    python benchmarks/bench_scale.py [--files 10000] [--work-files 200] [--ops scan,report,compress]
+    python benchmarks/bench_scale.py [--files 10000] [--work-files 200] [--rounds 2]
+                                     [--ops scan,report,compress] [--no-dask]
 
 The archive holds ``--files`` hard links of corpus BVH takes (folders of 100; the mix cycles
-through the takes below, from one frame to 3600 frames of 31-53 joints). ``scan`` walks the
-whole archive. ``report`` and ``compress`` cost 0.05-2 s a file on this machine, so they run on
-the first ``--work-files`` files (``--work-files 0``: the whole archive). Each figure is one
-run (files/s over the batch's wall time, start-up of the workers included), with the CPU
-time a file of the client (this process) and of the workers. The Dask cluster is what a
-``LocalCluster(n_workers=2, threads_per_worker=1, processes=True)`` makes, but started as
-``dask scheduler`` and ``dask worker --nworkers 2 --nthreads 1`` in processes of their own
-(``worker-saturation`` 1.0, as docs/scale.md advises), so that the scheduler's and nannies'
-CPU is not counted as the client's; it is started and warmed once, as a real cluster
-outlives a batch, while the local engine starts its workers for each batch.
+through the takes below, from one frame to 994 frames of 19-49 joints). ``scan`` walks the
+whole archive. ``report`` and ``compress`` cost 0.05-2 s a file on this machine, so they run
+on the first ``--work-files`` files (``--work-files 0``: the whole archive). A run's figures
+are files/s over the batch's wall time (the workers' start-up included) and the CPU time a
+file of the client (this process) and of the workers; each figure is the best of
+``--rounds`` runs, the engines taking turns forwards, then backwards.
+
+The Dask cluster is what ``LocalCluster(n_workers=2, threads_per_worker=1, processes=True)``
+makes, but started as ``dask scheduler`` and ``dask worker --nworkers 2 --nthreads 1`` in
+processes of their own (``worker-saturation`` 1.0 and the workers' statistical profiler
+off, as docs/scale.md advises), so that the scheduler's and nannies' CPU is not counted as
+the client's. It is started and warmed once, as a real cluster outlives a batch; the local
+engine starts its workers for each batch.
+
+"cores used" is the run's CPU time (client and workers) over its wall time: on a machine
+shared with other sessions' work the kernel shares the cores between sessions (autogroup),
+so all of this benchmark's processes together get one session's share, whatever the number
+of workers; the speed-up from workers then shows only when that share exceeds one core.
 
 Goals (issue 12): 2 local workers >= 1.8x one worker for compress on this 2-core machine, and
 the Dask engine within 15% of the local one on the same two workers. Also measured: the
@@ -71,7 +80,8 @@ class Cluster:
 
     def __init__(self, folder: Path):
         self.file = folder / "scheduler.json"
-        env = dict(os.environ, DASK_DISTRIBUTED__SCHEDULER__WORKER_SATURATION="1.0")
+        env = dict(os.environ, DASK_DISTRIBUTED__SCHEDULER__WORKER_SATURATION="1.0",
+                   DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED="False")
         log = open(folder / "dask.log", "ab")
         self.processes = [subprocess.Popen(
             [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
@@ -93,7 +103,8 @@ class Cluster:
         """CPU seconds the scheduler and the workers have used."""
         import distributed
         with distributed.Client(self.scheduler_address, set_as_default=False) as client:
-            return sum(client.run(_own_cpu).values()) + client.run_on_scheduler(_own_cpu)
+            times = [*client.run(os.times).values(), client.run_on_scheduler(os.times)]
+        return sum(t.user + t.system for t in times)
 
     def close(self) -> None:
         for process in reversed(self.processes):
@@ -151,12 +162,9 @@ def measure(op: str, ctx, archive: Path, scratch: Path, cluster=None) -> dict:
                - before.children_system) + workers_after - workers_before
     n = max(1, files)
     return {"files": files, "wall": wall, "rate": files / wall, "load": load,
-            "client_ms": 1000 * client / n, "worker_ms": 1000 * workers / n}
+            "client_ms": 1000 * client / n, "worker_ms": 1000 * workers / n,
+            "cores": (client + workers) / wall}
 
-
-def _own_cpu() -> float:
-    t = os.times()
-    return t.user + t.system
 
 
 def catalogue_writer(scratch: Path, rows: int, unique: bool, batch: int = 48) -> tuple[float, float]:
@@ -208,6 +216,8 @@ def main(argv=None) -> None:
     parser.add_argument("--work-files", type=int, default=200,
                         help="files for report and compress (0: the whole archive)")
     parser.add_argument("--ops", default="scan,report,compress")
+    parser.add_argument("--rounds", type=int, default=1,
+                        help="runs of each engine, in turns (the best is kept)")
     parser.add_argument("--no-dask", action="store_true")
     parser.add_argument("--corpus", type=Path, default=CORPUS)
     args = parser.parse_args(argv)
@@ -223,7 +233,7 @@ def main(argv=None) -> None:
                 run_report(contexts(cluster)["Dask, 2 workers"], make_archive(scratch / "warm", 4, args.corpus), scratch)
             print(f"# bench_scale: {machine()}; archive {args.files} files, report and compress on {work_n}")
             print(f"# load average before: {os.getloadavg()[0]:.2f}")
-            results = run_all(ops, contexts(cluster), archive, work, scratch, cluster)
+            results = run_all(ops, contexts(cluster), archive, work, scratch, cluster, args.rounds)
         finally:
             if cluster is not None:
                 cluster.close()
@@ -239,17 +249,23 @@ def main(argv=None) -> None:
         print(f"# load average after: {os.getloadavg()[0]:.2f}")
 
 
-def run_all(ops, ctxs: dict, archive: Path, work: Path, scratch: Path, cluster) -> dict:
+def run_all(ops, ctxs: dict, archive: Path, work: Path, scratch: Path, cluster,
+            rounds: int = 1) -> dict:
+    """Each operation on each engine, ``rounds`` times, the engines in turn forwards then
+    backwards (the machine's load drifts); the run with the best rate is kept."""
     results = {}
     for op in ops:
         target = archive if op == "scan" else work
-        for name, ctx in ctxs.items():
-            results[op, name] = measure(op, ctx, target, scratch,
-                                        cluster if name.startswith("Dask") else None)
-            r = results[op, name]
-            print(f"{op:9s} {name:17s} {r['files']:6d} files {r['wall']:8.2f} s {r['rate']:9.1f} files/s"
-                  f"  CPU a file: client {r['client_ms']:.2f} ms, workers {r['worker_ms']:.2f} ms"
-                  f" (load {r['load']:.1f})", flush=True)
+        for k in range(rounds):
+            names = list(ctxs) if k % 2 == 0 else list(reversed(ctxs))
+            for name in names:
+                r = measure(op, ctxs[name], target, scratch, cluster if name.startswith("Dask") else None)
+                print(f"{op:9s} {name:17s} {r['files']:6d} files {r['wall']:8.2f} s {r['rate']:9.1f} files/s"
+                      f"  CPU a file: client {r['client_ms']:.2f} ms, workers {r['worker_ms']:.2f} ms;"
+                      f" cores used {r['cores']:.2f} (load {r['load']:.1f})", flush=True)
+                best = results.get((op, name))
+                if best is None or r["rate"] > best["rate"]:
+                    results[op, name] = r
     return results
 
 
@@ -265,7 +281,8 @@ def summary_table(results: dict) -> str:
         row["2 / 1 workers"] = f"{two['rate'] / one['rate']:.2f}x" if one and two else ""
         row["Dask / local (2)"] = f"{dask['rate'] / two['rate']:.2f}" if dask and two else ""
         for label, r in (("local 1", one), ("local 2", two), ("Dask 2", dask)):
-            row[label + " CPU ms a file"] = f"{r['client_ms'] + r['worker_ms']:.1f}" if r else ""
+            row[label + " CPU ms a file (cores used)"] = (
+                f"{r['client_ms'] + r['worker_ms']:.1f} ({r['cores']:.2f})" if r else "")
         rows.append(row)
     return table(rows, list(rows[0]))
 
