@@ -122,6 +122,28 @@ def test_compress_writes_the_same_containers(address, archive, tmp_path):
     assert len(outputs["dask"]) == 4        # every good skeleton file (the C3D holds markers)
 
 
+def test_relative_paths_name_the_same_files_on_workers_elsewhere(address, archive, tmp_path,
+                                                                 monkeypatch):
+    """Dask workers run in folders of their own: the archive and the output folder given
+    relative to this process's folder are still the ones the workers read and write."""
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(archive.parent)
+    ctx = AppContext().with_runner(scheduler=address)
+    with distributed.Client(address, set_as_default=False) as client:
+        before = client.run(os.getcwd)
+        client.run(os.chdir, str(elsewhere))
+        try:
+            batch = compress(ctx, CompressRequest(inputs=(Path(archive.name),), output=Path("out")))
+            results = sorted((Path(r.path).name, r.status) for r in batch)
+        finally:
+            for worker, folder in before.items():
+                client.run(os.chdir, folder, workers=[worker])
+    assert ("walk-cycle.bvh", "done") in results
+    assert len(list((archive.parent / "out").rglob("*.mcz"))) == 4
+    assert not list(elsewhere.iterdir())
+
+
 def test_a_task_past_the_time_limit_fails_alone(address):
     tasks = [Task("slow", time.sleep, (60,))] + [Task(f"quick{i}", abs, (-i,)) for i in range(8)]
     start = time.monotonic()
@@ -165,14 +187,23 @@ def test_tasks_in_flight_stay_bounded(address):
 
 def test_cancel_stops_submitting(address):
     cancel = threading.Event()
-    tasks = [Task(str(i), time.sleep, (0.2,)) for i in range(40)]
+    pulled = 0
+
+    def tasks():
+        nonlocal pulled
+        for i in range(40):
+            pulled += 1
+            yield Task(str(i), time.sleep, (0.2,))
+
     with dask_engine.DaskEngine(address, Limits(timeout_s=60)) as engine:
         outcomes = []
-        for outcome in engine.run(tasks, cancel):
+        for outcome in engine.run(tasks(), cancel):
+            if not cancel.is_set():
+                cancel.set()
+                submitted = pulled
             outcomes.append(outcome)
-            cancel.set()
-    assert 1 <= len(outcomes) <= engine.workers + 1
-    assert all(o.ok for o in outcomes)
+    assert pulled == submitted <= engine.workers * dask_engine.IN_FLIGHT_PER_THREAD
+    assert 1 <= len(outcomes) <= submitted and all(o.ok for o in outcomes)
 
 
 @pytest.mark.parametrize("engine", ["local", "dask"])

@@ -11,7 +11,7 @@ from pathlib import Path
 from ..errors import UsageError
 from .batch import Batch, FileJob, run_jobs
 from .files import (_recorder, _show, _size, _skip_if_current, batch_targets, clip_files,
-                    is_batch, prepare_batch_folder)
+                    is_batch, prepare_batch_folder, task_path)
 from .jobs import Outcome, Task
 from .ledger import Ledger
 
@@ -68,8 +68,8 @@ def compress(ctx, request: CompressRequest, *, fail_fast: bool = False) -> Batch
     jobs = []
     for f, target in targets.items():
         known = _skip_if_current(ledger, f, target, settings, request.force)
-        args = (_show(f), _show(target), codec.name, request.params, request.read_options,
-                ledger is not None)
+        args = (task_path(ctx, f), task_path(ctx, target), codec.name, request.params,
+                request.read_options, ledger is not None)
         jobs.append(FileJob(_show(f), Task(_show(f), compress_task, args), known, _size(f)))
     describe = lambda d: f"{d['file_bytes']} bytes ({d['ratio_acl']:.1f}:1 on ACL's basis)"  # noqa: E731
     batch = run_jobs(ctx, jobs, _recorder(ledger, targets, settings, describe), fail_fast=fail_fast)
@@ -106,7 +106,7 @@ def report(ctx, paths, codecs: list[str], params: dict | None = None, *,
     from ..codecs.report import ReportRow, measure, report_files
     params, read_options = params or {}, read_options or {}
     files = report_files(paths)
-    tasks = [Task(f"{i}", measure, (str(f), c, params.get(c, {}), read_options))
+    tasks = [Task(f"{i}", measure, (task_path(ctx, f), c, params.get(c, {}), read_options))
              for i, (f, c) in enumerate((f, c) for f in files for c in codecs)]
     jobs = [FileJob(t.args[0], t, size=_size(Path(t.args[0]))) for t in tasks]
     rows: list = [None] * len(tasks)

@@ -22,10 +22,11 @@ send back each outcome (a few hundred bytes), not data to merge.
   estimated to start running (when it is submitted while fewer tasks than the cluster's
   threads run, else when a running task ends). Past it the future is cancelled and the
   outcome says the limit. Python cannot stop a running thread, and Dask keeps counting a
-  cancelled task's thread as busy until its function returns, so the engine then asks the
-  nanny of the worker running it to restart that worker (the worker's other tasks run again
-  elsewhere). A worker without a nanny (``dask worker --no-nanny``) is left alone: its
-  thread runs on until the function returns and its result is dropped.
+  cancelled task's thread as busy until its function returns, so the engine then ends the
+  process of the worker running it, and its nanny starts a fresh one (the worker's other
+  tasks run again elsewhere, as for a lost worker). A worker without a nanny (``dask worker
+  --no-nanny``) is left alone: its thread runs on until the function returns and its result
+  is dropped.
 - **The memory limit** is the Dask worker's own: ``dask worker --memory-limit SIZE`` with
   its nanny, which restarts a worker past 95% of it (then the lost-worker rule above).
   ``Limits.memory_bytes`` is not applied on Dask workers: a per-task address-space cap
@@ -38,6 +39,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import os
 import socket
 import threading
 import time
@@ -226,31 +228,37 @@ class DaskEngine:
         return "the Dask worker failed to run it: " + internal_error(exc)
 
     def _expire(self, flight: "_Flight") -> Iterator[Outcome]:
-        """Time out the tasks past their deadline, and restart the workers running them."""
+        """Time out the tasks past their deadline, and restart the workers running them.
+        The other tasks those workers hold run again elsewhere: their clocks start again."""
         overdue = flight.overdue()
         if not overdue:
             return
-        stuck = self._workers_running(overdue)
+        stuck = self._workers_holding(overdue)
         tasks = [flight.pop(key, keep=True) for key in overdue]
         self._cancel([future for _, future in tasks])
-        self._restart(stuck)
+        self._restart(sorted(stuck))
+        flight.restart_clocks(key for keys in stuck.values() for key in keys)
         for task, _ in tasks:
             yield Outcome(task.key, error=self.limits.describe_timeout())
 
-    def _workers_running(self, keys: list[str]) -> list[str]:
+    def _workers_holding(self, keys: list[str]) -> dict[str, list[str]]:
+        """The workers that hold one of ``keys``, and every task each holds."""
         wanted = set(keys)
-        return sorted(w for w, running in self._client.processing().items() if wanted & set(running))
+        return {worker: list(held) for worker, held in self._client.processing().items()
+                if wanted & set(held)}
 
     def _restart(self, workers: list[str]) -> None:
-        """Restart the workers that have a nanny (the only way to free a thread that runs
-        on past its time limit); a worker without one is left as it is."""
+        """Stop the processes of the workers that have a nanny, which starts them again:
+        the only way to free a thread that runs on past its time limit. A worker without
+        a nanny is left as it is (stopping it would lose it)."""
         if not workers:
             return
         info = self._client.scheduler_info(n_workers=-1).get("workers", {})
         with_nanny = [w for w in workers if info.get(w, {}).get("nanny")]
-        if with_nanny:      # in the background: a restart waits seconds for the stuck thread
-            thread = threading.Thread(target=self._client.restart_workers, args=(with_nanny,),
-                                      kwargs={"raise_for_error": False}, daemon=True)
+        if with_nanny:      # not restart_workers: its nanny waits 4 s for the stuck thread
+            thread = threading.Thread(target=self._client.run, args=(os._exit, 1),
+                                      kwargs={"workers": with_nanny, "on_error": "ignore"},
+                                      daemon=True)
             thread.start()
             self._restarts.append(thread)
 
@@ -322,6 +330,13 @@ class _Flight:
             key = self.waiting.popleft()
             if key in self.tasks:
                 self.deadlines[key] = deadline
+
+    def restart_clocks(self, keys) -> None:
+        """These tasks start again (their worker was lost): their clocks start anew."""
+        for key in keys:
+            if self.deadlines.pop(key, None) is not None:
+                self.waiting.appendleft(key)
+        self._start_clocks()
 
     def overdue(self) -> list[str]:
         now = time.monotonic()

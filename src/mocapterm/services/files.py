@@ -52,6 +52,12 @@ def _show(path) -> str:
     return os.fspath(path)
 
 
+def task_path(ctx, path) -> str:
+    """A path as a task names it: absolute when the tasks run on a Dask cluster, whose
+    workers run in folders of their own (a relative path would name another file there)."""
+    return os.path.abspath(path) if ctx.runner.scheduler_address() else os.fspath(path)
+
+
 # --- info ---------------------------------------------------------------------------------
 
 INFO_INLINE = 16    # metadata reads take milliseconds: a few run here, not in workers
@@ -70,7 +76,8 @@ def info(ctx, paths, *, format_name: str | None = None, read_options: dict | Non
          units: str | None = None, fail_fast: bool = False) -> Batch:
     """Metadata of each file (``FileResult.data`` is its ``info --json`` object)."""
     files = clip_files(paths)
-    jobs = [FileJob(_show(f), Task(_show(f), info_task, (_show(f), format_name, read_options or {}, units)),
+    jobs = [FileJob(_show(f), Task(_show(f), info_task,
+                                   (task_path(ctx, f), format_name, read_options or {}, units)),
                     size=_size(f)) for f in files]
     return run_jobs(ctx, jobs, result_of, fail_fast=fail_fast, inline_up_to=INFO_INLINE)
 
@@ -89,7 +96,8 @@ def validate(ctx, paths, *, format_name: str | None = None, read_options: dict |
              fail_fast: bool = False) -> Batch:
     """Each file read in full; its reader's warnings in ``data["warnings"]``."""
     files = clip_files(paths)
-    jobs = [FileJob(_show(f), Task(_show(f), validate_task, (_show(f), format_name, read_options or {})),
+    jobs = [FileJob(_show(f), Task(_show(f), validate_task,
+                                   (task_path(ctx, f), format_name, read_options or {})),
                     size=_size(f)) for f in files]
     return run_jobs(ctx, jobs, result_of, fail_fast=fail_fast)
 
@@ -146,8 +154,9 @@ def convert(ctx, request: ConvertRequest, *, fail_fast: bool = False) -> Batch:
     jobs = []
     for f, target in targets.items():
         known = _skip_if_current(ledger, f, target, settings, request.force)
-        args = (_show(f), _show(target), request.to_format, request.from_format, request.units,
-                request.precision, request.read_options, ledger is not None)
+        args = (task_path(ctx, f), task_path(ctx, target), request.to_format,
+                request.from_format, request.units, request.precision, request.read_options,
+                ledger is not None)
         jobs.append(FileJob(_show(f), Task(_show(f), convert_task, args), known, _size(f)))
     batch = run_jobs(ctx, jobs, _recorder(ledger, targets, settings,
                                           lambda d: f"{d['format']}, {d['frames']} frames"),
