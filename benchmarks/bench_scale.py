@@ -87,7 +87,11 @@ class Cluster:
             [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
              "--port", "0", "--no-dashboard", "--scheduler-file", str(self.file)],
             env=env, stdout=log, stderr=log)]
+        deadline = time.monotonic() + 60
         while not self.file.exists():
+            if self.processes[0].poll() is not None or time.monotonic() > deadline:
+                self.close()
+                sys.exit(f"the Dask scheduler did not start; see {folder / 'dask.log'}")
             time.sleep(0.1)
         self.processes.append(subprocess.Popen(
             [sys.executable, "-m", "distributed.cli.dask_worker", "--scheduler-file",
@@ -230,7 +234,8 @@ def main(argv=None) -> None:
         cluster = None if args.no_dask else Cluster(scratch)
         try:
             if cluster is not None:         # warm the workers (imports), as a running cluster is
-                run_report(contexts(cluster)["Dask, 2 workers"], make_archive(scratch / "warm", 4, args.corpus), scratch)
+                warm = make_archive(scratch / "warm", 4, args.corpus)
+                run_report(contexts(cluster)["Dask, 2 workers"], warm, scratch)
             print(f"# bench_scale: {machine()}; archive {args.files} files, report and compress on {work_n}")
             print(f"# load average before: {os.getloadavg()[0]:.2f}")
             results = run_all(ops, contexts(cluster), archive, work, scratch, cluster, args.rounds)
