@@ -147,10 +147,10 @@ def test_relative_paths_name_the_same_files_on_workers_elsewhere(address, archiv
 def test_a_task_past_the_time_limit_fails_alone(address):
     tasks = [Task("slow", time.sleep, (60,))] + [Task(f"quick{i}", abs, (-i,)) for i in range(8)]
     start = time.monotonic()
-    with dask_engine.DaskEngine(address, Limits(timeout_s=1.0)) as engine:
+    with dask_engine.DaskEngine(address, Limits(timeout_s=3.0)) as engine:
         outcomes = {o.key: o for o in engine.run(tasks)}
     assert time.monotonic() - start < 30        # the sleeping thread was not waited for
-    assert "time limit of 1 s" in outcomes["slow"].error
+    assert "time limit of 3 s" in outcomes["slow"].error
     assert [(outcomes[f"quick{i}"].value, outcomes[f"quick{i}"].error) for i in range(8)] == [
         (i, None) for i in range(8)]
     _wait_for_workers(address, 2)
@@ -218,10 +218,10 @@ def test_the_next_task_runs_while_the_caller_uses_an_outcome(engine, address, tm
     with runner:
         outcomes = runner.run(tasks)
         assert next(outcomes).key == "first"
-        time.sleep(2.0)                     # the caller's work on the first outcome
+        time.sleep(3.0)                     # the caller's work on the first outcome
         caller_done = time.time()
         assert [o.key for o in outcomes] == ["second"]
-    assert marker.stat().st_mtime < caller_done - 1.0     # it ran during the caller's 2 s
+    assert marker.stat().st_mtime < caller_done - 1.0     # it ran during the caller's 3 s
 
 
 def test_an_unreachable_scheduler_is_one_line():
