@@ -10,7 +10,7 @@ from pathlib import Path
 
 from ..errors import UsageError
 from .batch import Batch, FileJob, run_jobs
-from .files import OutputPlan, _size, clip_files
+from .files import OutputPlan, _size, clip_files, task_path
 from .jobs import Outcome, Task
 
 
@@ -94,7 +94,7 @@ def report(ctx, paths, codecs: list[str], params: dict | None = None, *,
     from ..codecs.report import ReportRow, measure, report_files
     params, read_options = params or {}, read_options or {}
     files = report_files(paths)
-    tasks = [Task(f"{i}", measure, (str(f), c, params.get(c, {}), read_options))
+    tasks = [Task(f"{i}", measure, (task_path(ctx, f), c, params.get(c, {}), read_options))
              for i, (f, c) in enumerate((f, c) for f in files for c in codecs)]
     jobs = [FileJob(t.args[0], t, size=_size(Path(t.args[0]))) for t in tasks]
     rows: list = [None] * len(tasks)
