@@ -44,7 +44,8 @@ CREATE TABLE IF NOT EXISTS clips (
     scanned_at REAL, deleted_at REAL
 );
 CREATE INDEX IF NOT EXISTS clips_skeleton ON clips(skeleton);
-CREATE INDEX IF NOT EXISTS clips_hash ON clips(hash);
+DROP INDEX IF EXISTS clips_hash;  -- before: on hash alone (a rename's inheritance scanned every row of a hash)
+CREATE INDEX IF NOT EXISTS clips_by_hash ON clips(hash, deleted_at);
 -- The long per-file text, apart so that the rows a table lists stay small.
 CREATE TABLE IF NOT EXISTS clip_text (
     id INTEGER PRIMARY KEY REFERENCES clips(id) ON DELETE CASCADE,

@@ -10,8 +10,9 @@ from pathlib import Path
 
 from ..errors import UsageError
 from .batch import Batch, FileJob, run_jobs
-from .files import OutputPlan, _size, clip_files, task_path
+from .files import OutputPlan, _size, clip_files, task_options, task_path
 from .jobs import Outcome, Task
+from .ledger import source_stamp
 
 
 @dataclass(frozen=True)
@@ -40,14 +41,15 @@ def compress_task(source: str, target: str, codec: str, params: dict, read_optio
     if make_folder:
         Path(target).parent.mkdir(parents=True, exist_ok=True)
     check_output(target, inputs)                 # before the read: a refusal costs nothing
+    stamp = source_stamp(source) if make_folder else None    # a batch records it
     motion = load_skeleton(source, **read_options)
     with atomic_output(target, inputs) as tmp:
         enc = container.write(tmp, motion, codec, params)
     raw = motion.n_joints * motion.n_frames * 40
-    return {"input": source, "output": target, "codec": codec, "frames": motion.n_frames,
-            "payload_bytes": enc.payload_bytes,
-            "file_bytes": os.path.getsize(target),
-            "ratio_acl": raw / enc.payload_bytes if enc.payload_bytes else 0.0}
+    out = {"input": source, "output": target, "codec": codec, "frames": motion.n_frames,
+           "payload_bytes": enc.payload_bytes, "file_bytes": os.path.getsize(target),
+           "ratio_acl": raw / enc.payload_bytes if enc.payload_bytes else 0.0}
+    return out | ({"source_stamp": stamp} if stamp else {})
 
 
 def compress(ctx, request: CompressRequest, *, fail_fast: bool = False) -> Batch:
@@ -61,7 +63,7 @@ def compress(ctx, request: CompressRequest, *, fail_fast: bool = False) -> Batch
     files = [f for f in files if not f.name.lower().endswith(".mcz")]
     plan = OutputPlan(request.inputs, files, request.output, ".mcz", request.settings(), request.force)
     describe = lambda d: f"{d['file_bytes']} bytes ({d['ratio_acl']:.1f}:1 on ACL's basis)"  # noqa: E731
-    return plan.run(ctx, compress_task, (codec.name, request.params, request.read_options),
+    return plan.run(ctx, compress_task, (codec.name, request.params, task_options(ctx, request.read_options)),
                     describe, fail_fast)
 
 
@@ -94,6 +96,7 @@ def report(ctx, paths, codecs: list[str], params: dict | None = None, *,
     from ..codecs.report import ReportRow, measure, report_files
     params, read_options = params or {}, read_options or {}
     files = report_files(paths)
+    read_options = task_options(ctx, read_options)
     tasks = [Task(f"{i}", measure, (task_path(ctx, f), c, params.get(c, {}), read_options))
              for i, (f, c) in enumerate((f, c) for f in files for c in codecs)]
     jobs = [FileJob(t.args[0], t, size=_size(Path(t.args[0]))) for t in tasks]

@@ -17,7 +17,7 @@ from ..errors import MocaptermWarning, UsageError
 from .batch import FAILED, SKIPPED, Batch, FileJob, FileResult, result_of, run_jobs
 from .jobs import Task
 from ..outputs import prepare_batch_folder
-from .ledger import Ledger
+from .ledger import Ledger, source_stamp
 
 
 def clip_files(paths: Iterable, kinds: tuple[str, ...] = ("skeleton", "markers")) -> list[Path]:
@@ -51,6 +51,11 @@ def _size(path: Path) -> int:
 
 def _show(path) -> str:
     return os.fspath(path)
+
+
+def task_options(ctx, options: dict) -> dict:
+    """Reader options as a task takes them: paths absolute on a Dask cluster too."""
+    return {k: task_path(ctx, v) if isinstance(v, os.PathLike) else v for k, v in options.items()}
 
 
 def task_path(ctx, path) -> str:
@@ -134,12 +139,14 @@ def convert_task(source: str, target: str, to_format: str | None, from_format: s
     if make_folder:
         Path(target).parent.mkdir(parents=True, exist_ok=True)
     check_output(target, inputs)                 # before the read: a refusal costs nothing
+    stamp = source_stamp(source) if make_folder else None    # a batch records it
     data = io.load(source, from_format, units=units, **read_options)
     opts = {} if precision is None else {"precision": precision}
     fmt = io.save_as(data, target, to_format, inputs=inputs, **opts)
     kind = "skeleton" if isinstance(data, Motion) and "skeleton" in fmt.writes else "markers"
-    return {"input": source, "output": target, "format": fmt.name, "kind": kind,
-            "frames": data.n_frames}
+    out = {"input": source, "output": target, "format": fmt.name, "kind": kind,
+           "frames": data.n_frames}
+    return out | ({"source_stamp": stamp} if stamp else {})
 
 
 def convert(ctx, request: ConvertRequest, *, fail_fast: bool = False) -> Batch:
@@ -155,7 +162,7 @@ def convert(ctx, request: ConvertRequest, *, fail_fast: bool = False) -> Batch:
         ext = format_named(request.to_format).extensions[0]
     plan = OutputPlan(request.inputs, files, request.output, ext or "", request.settings(), request.force)
     extra = (request.to_format, request.from_format, request.units, request.precision,
-             request.read_options)
+             task_options(ctx, request.read_options))
     return plan.run(ctx, convert_task, extra, lambda d: f"{d['format']}, {d['frames']} frames",
                     fail_fast)
 
@@ -237,7 +244,8 @@ def _recorder(ledger: Ledger | None, targets: dict, settings: dict, describe):
     def finish(job: FileJob, outcome) -> FileResult:
         target = by_name[job.path]
         result = result_of(job, outcome, describe, output=_show(target))
+        stamp = result.data.pop("source_stamp", None)
         if ledger is not None and not result.failed:
-            ledger.record(Path(job.path), target, settings)
+            ledger.record(Path(job.path), target, settings, stamp)
         return result
     return finish

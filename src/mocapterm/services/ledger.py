@@ -24,6 +24,13 @@ def file_hash(path: Path) -> str:
         return hashlib.file_digest(f, "sha256").hexdigest()
 
 
+def source_stamp(path) -> dict:
+    """A source's size, mtime and content hash, taken before it is read (so the entry
+    describes the content the output was made from)."""
+    st = os.stat(path)
+    return {"size": st.st_size, "mtime_ns": st.st_mtime_ns, "sha256": file_hash(Path(path))}
+
+
 def settings_key(settings: dict) -> str:
     text = json.dumps(settings, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
@@ -70,11 +77,12 @@ class Ledger:
             return True
         return src.st_size == entry["size"] and file_hash(source) == entry["sha256"]
 
-    def record(self, source: Path, target: Path, settings: dict) -> None:
-        """Append the entry of an output just written."""
-        src, out = source.stat(), target.stat()
-        entry = {"target": self._key(target), "source": os.path.abspath(source),
-                 "size": src.st_size, "mtime_ns": src.st_mtime_ns, "sha256": file_hash(source),
+    def record(self, source: Path, target: Path, settings: dict, stamp: dict | None = None) -> None:
+        """Append the entry of an output just written; ``stamp`` is the source as the task
+        read it (``source_stamp``, made in the worker), else it is taken now."""
+        stamp = stamp or source_stamp(source)
+        out = target.stat()
+        entry = {"target": self._key(target), "source": os.path.abspath(source), **stamp,
                  "settings": settings_key(settings), "target_size": out.st_size,
                  "target_mtime_ns": out.st_mtime_ns}
         self.entries[entry["target"]] = entry

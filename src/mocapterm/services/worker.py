@@ -44,6 +44,11 @@ def main(argv: list[str]) -> int:
     outbox = Connection(int(argv[1]), readable=False)
     sys.path[:] = inbox.recv()
     sys.stdout = sys.stderr                         # a task's print() never reaches the pipe
+    import warnings
+    from ..errors import MocaptermWarning
+    # A task reports what it needs of its reader's warnings in its result (info, validate
+    # and scan collect them); printed here they would break the parent's progress display.
+    warnings.simplefilter("ignore", MocaptermWarning)
     serve(inbox, outbox, int(argv[2]))
     return 0
 
