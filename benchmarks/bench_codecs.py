@@ -80,13 +80,7 @@ def _parts(enc):
 def cpu_best_of(fn, repeat: int = 5) -> float:
     """Best CPU time of `repeat` runs (seconds): this process's own time, so the other jobs
     of a shared machine count less than in wall time (``best_of``)."""
-    fn()
-    best = float("inf")
-    for _ in range(repeat):
-        t = time.process_time()
-        fn()
-        best = min(best, time.process_time() - t)
-    return best
+    return best_of(fn, repeat, clock=time.process_time)
 
 
 def _random_pose_seconds(codec, header, params, enc, count: int = POSES, clock=time.perf_counter) -> float:

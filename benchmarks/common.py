@@ -11,14 +11,15 @@ ROOT = Path(__file__).resolve().parents[1]
 CORPUS = Path(os.environ.get("MOCAPTERM_CORPUS", ROOT.parent / "shared" / "corpus"))
 
 
-def best_of(fn, repeat: int = 7, min_time: float = 0.0) -> float:
-    """Best wall time of `repeat` runs (seconds): the least disturbed by a noisy machine."""
+def best_of(fn, repeat: int = 7, min_time: float = 0.0, clock=time.perf_counter) -> float:
+    """Best time of `repeat` runs (seconds) on `clock` (wall time by default;
+    time.process_time for this process's CPU time): the least disturbed by a noisy machine."""
     fn()   # warm caches and imports
     best = float("inf")
     for _ in range(repeat):
-        t = time.perf_counter()
+        t = clock()
         fn()
-        best = min(best, time.perf_counter() - t)
+        best = min(best, clock() - t)
     return best
 
 
