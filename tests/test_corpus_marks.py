@@ -17,10 +17,23 @@ def _names(node: ast.AST) -> set[str]:
     return {n.id for n in ast.walk(node) if isinstance(n, ast.Name)}
 
 
-def _corpus_names(tree: ast.Module) -> set[str]:
+def _imported_corpus_names(tree: ast.Module, seen: frozenset[str]) -> set[str]:
+    """Names imported from a sibling test module (``from .support import load``, at the top
+    or inside a test) that reach the corpus there."""
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.level == 1 and node.module \
+                and node.module not in seen and (HERE / f"{node.module}.py").is_file():
+            theirs = _corpus_names(ast.parse((HERE / f"{node.module}.py").read_text()),
+                                   seen | {node.module})
+            out |= {a.asname or a.name for a in node.names if a.name in theirs}
+    return out
+
+
+def _corpus_names(tree: ast.Module, seen: frozenset[str] = frozenset()) -> set[str]:
     """Module-level names whose value or body reaches the corpus (to a fixed point: a
-    helper calling a helper that reads CORPUS counts)."""
-    found = set(ROOTS)
+    helper calling a helper that reads CORPUS counts, here or in a sibling module)."""
+    found = set(ROOTS) | _imported_corpus_names(tree, seen)
     changed = True
     while changed:
         changed = False

@@ -101,6 +101,7 @@ def test_catalogue_bytes_per_hour_of_motion(tmp_path, corpus):
     assert used / seconds * 3600 < 100_000
 
 
+@pytest.mark.corpus
 def test_hook_register_joint_maps(fake_plugins, tmp_path):  # noqa: F811
     """A plugin's joint map names a convention the built-ins do not know (a rig with
     French joint names): its clips get descriptors."""
