@@ -217,10 +217,10 @@ def test_the_next_task_runs_while_the_caller_uses_an_outcome(engine, address, tm
               else dask_engine.DaskEngine(address, Limits(timeout_s=60)))
     with runner:
         outcomes = runner.run(tasks)
-        assert next(outcomes).key == "first"
+        first = next(outcomes).key          # "first" (one local worker); either on a cluster
         time.sleep(3.0)                     # the caller's work on the first outcome
         caller_done = time.time()
-        assert [o.key for o in outcomes] == ["second"]
+        assert sorted([first] + [o.key for o in outcomes]) == ["first", "second"]
     assert marker.stat().st_mtime < caller_done - 1.0     # it ran during the caller's 3 s
 
 
