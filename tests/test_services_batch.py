@@ -166,3 +166,25 @@ def test_two_scans_of_one_catalogue_at_once_both_finish(tmp_path, corpus):
         from mocapterm.library import Catalog
         with Catalog(catalog) as cat:
             assert cat.count() == n
+
+
+def test_decompress_a_folder_of_containers_and_run_it_again(tmp_path, corpus):
+    src = tmp_path / "takes"
+    (src / "sub").mkdir(parents=True)
+    for f in corpus_files("bvh", "Swagger*.bvh"):
+        shutil.copyfile(f, src / "sub" / f.name)
+    packed, out = tmp_path / "packed", tmp_path / "decoded"
+    assert mocapterm("compress", src, "-o", packed, "--codec", "lossless").returncode == 0
+    (packed / "junk.mcz").write_bytes(b"MCZ\0not a container")
+    r = mocapterm("decompress", packed, "-o", out, "--to", "bvh", "--json")
+    assert r.returncode == 1, r.stderr
+    lines = [json.loads(line) for line in r.stdout.splitlines()]
+    assert sorted(x["status"] for x in lines) == ["done", "done", "failed"]
+    assert sorted(p.relative_to(out).as_posix() for p in out.rglob("*.bvh")) == ["sub/Swagger.bvh", "sub/Swagger2.bvh"]
+    [failed] = [x for x in lines if x["status"] == "failed"]
+    assert failed["path"].endswith("junk.mcz") and "junk.mcz" in failed["error"]
+    again = mocapterm("decompress", packed, "-o", out, "--to", "bvh")
+    assert "0 done, 1 failed, 2 skipped" in again.stderr
+    assert sum("junk.mcz" in line for line in again.stderr.splitlines()) == 1   # named once
+    refused = mocapterm("decompress", packed, "-o", out)
+    assert refused.returncode == 1 and "needs --to FORMAT" in refused.stderr

@@ -54,46 +54,37 @@ def _compressed(result) -> str:
 
 
 @click.command()
-@click.argument("source", type=click.Path(exists=True, dir_okay=False, path_type=Path))
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, path_type=Path),
-              help="Output file; its extension picks the format (.bvh, .acl.sjson, ...); - is "
-                   "standard output (with --to).")
-@click.option("--to", "to_format", help="Output format (default: from the extension).")
+@click.argument("inputs", nargs=-1, required=True, type=click.Path(exists=True, path_type=Path))
+@click.option("-o", "--output", required=True, type=click.Path(path_type=Path),
+              help="Output file, its extension picking the format (.bvh, .acl.sjson, ...), or - "
+                   "for standard output (with --to); for several inputs or a folder, the "
+                   "output folder (made if missing).")
+@click.option("--to", "to_format", help="Output format (default: from the extension; needed for a folder).")
 @click.option("--frames", help="Only frames START:STOP (decodes only the chunks that hold them).")
-@click.option("--json", "as_json", is_flag=True, help="Print what was written as a JSON object.")
-def decompress(source, output, to_format, frames, as_json):
-    """Decode a .mcz container into a motion file (written atomically; never over SOURCE;
+@click.option("--force", is_flag=True, help="Decode again even where an output is up to date.")
+@click.option("--json", "as_json", is_flag=True,
+              help="Print what was written as JSON (a batch: one object a file as each is done).")
+@batch_options
+def decompress(inputs, output, to_format, frames, force, as_json, ctx, fail_fast):
+    """Decode .mcz containers into motion files (written atomically; never over an input;
     BVH is written chunk by chunk as it is decoded, so memory stays flat however long the
-    clip).
+    clip). Folders are walked for .mcz files; run again, a batch skips the outputs that are
+    up to date.
 
-    JSON keys: input, output, format, frames.
+    JSON keys: input, output, format, frames (a batch adds path and status).
     """
-    import json
-    from ..outputs import check_output, is_stdout
-    from ..text import printable
-    from .container import McZFile
-    from .mcz_stream import decompress as write_frames
-    check_output(output, [source])
+    from ..outputs import is_stdout
+    from ..services.compression import DecompressRequest, decompress as decompress_files, parse_frames
     if as_json and is_stdout(output):
         raise UsageError("--json and -o - both print on standard output; choose one")
-    f = McZFile(source)
-    start, stop = 0, f.n_frames
-    if frames:
-        a, sep, b = frames.partition(":")
-        try:
-            start, stop = int(a or 0), int(b) if b else f.n_frames
-        except ValueError:
-            raise UsageError(f"--frames expects START:STOP, got {frames!r}") from None
-        if start < 0 or stop < 0:   # not Python's from-the-end: a clamp to 0 hid the mistake
-            raise UsageError(f"--frames expects START:STOP of frames from 0, got {frames!r}")
-        if min(stop, f.n_frames) <= start:
-            raise UsageError(f"{source}: no frames in [{start}, {stop}) (the clip has {f.n_frames})")
-    fmt, n = write_frames(f, output, to_format, start, stop, inputs=[source])
-    if as_json:
-        click.echo(json.dumps({"input": str(source), "output": str(output), "format": fmt,
-                               "frames": n}, indent=2))
-    else:
-        click.echo(f"{printable(output)}: {fmt}, {n} frames", err=True)
+    request = DecompressRequest(tuple(inputs), output, to_format, parse_frames(frames), force)
+    batch = decompress_files(ctx, request, fail_fast=fail_fast)
+    show_batch(batch, as_json=as_json, label="decompressing", line=_decompressed, single=batch.single)
+
+
+def _decompressed(result) -> str:
+    note = "" if result.status == "done" else " (skipped)"
+    return f"{result.output}: {result.message}{note}"
 
 
 @click.command()

@@ -10,7 +10,7 @@ from pathlib import Path
 
 from ..errors import UsageError
 from .batch import Batch, FileJob, run_jobs
-from .files import OutputPlan, _size, clip_files, task_options, task_path
+from .files import OutputPlan, _size, clip_files, is_batch, task_options, task_path
 from .jobs import Outcome, Task
 from .ledger import source_stamp
 
@@ -69,18 +69,68 @@ def compress(ctx, request: CompressRequest, *, fail_fast: bool = False) -> Batch
 
 # --- decompress ---------------------------------------------------------------------------
 
+@dataclass(frozen=True)
+class DecompressRequest:
+    inputs: tuple[Path, ...]
+    output: Path
+    to_format: str | None = None
+    frames: tuple[int, int | None] | None = None    # (start, stop or None): a frame range
+    force: bool = False
+
+    def settings(self) -> dict:
+        return {"op": "decompress", "to": self.to_format, "frames": self.frames}
+
+
 def parse_frames(text: str | None) -> tuple[int, int | None] | None:
-    """'START:STOP' (either may be left out) -> (start, stop or None); None for no text."""
+    """'START:STOP' (either may be left out; 'START' alone runs to the end) -> (start, stop
+    or None); None for no text."""
     if not text:
         return None
-    a, sep, b = text.partition(":")
+    a, _, b = text.partition(":")
     try:
         start, stop = int(a or 0), (int(b) if b else None)
     except ValueError:
         raise UsageError(f"--frames expects START:STOP, got {text!r}") from None
-    if not sep or start < 0 or (stop is not None and stop < 0):
+    if start < 0 or (stop is not None and stop < 0):   # not Python's from-the-end
         raise UsageError(f"--frames expects START:STOP of frames from 0, got {text!r}")
     return start, stop
+
+
+def decompress_task(source: str, target: str, to_format: str | None,
+                    frames: tuple[int, int | None] | None, make_folder: bool = False) -> dict:
+    """One .mcz decoded into a motion file (BVH written chunk by chunk as it is decoded)."""
+    from ..codecs.container import McZFile
+    from ..codecs.mcz_stream import decompress as write_frames
+    from ..outputs import check_output
+    if make_folder:
+        Path(target).parent.mkdir(parents=True, exist_ok=True)
+    check_output(target, [source])
+    stamp = source_stamp(source) if make_folder else None    # a batch records it
+    f = McZFile(source)
+    start, stop = frames or (0, None)
+    stop = f.n_frames if stop is None else stop
+    if min(stop, f.n_frames) <= start:
+        raise UsageError(f"{source}: no frames in [{start}, {stop}) (the clip has {f.n_frames})")
+    fmt, n = write_frames(f, target, to_format, start, stop, inputs=[source])
+    out = {"input": source, "output": target, "format": fmt, "frames": n}
+    return out | ({"source_stamp": stamp} if stamp else {})
+
+
+def decompress(ctx, request: DecompressRequest, *, fail_fast: bool = False) -> Batch:
+    """Each .mcz of the inputs decoded: ``output`` is the file for one input, else a folder
+    (made if missing) of files in ``to_format``; outputs up to date are skipped unless
+    ``force``."""
+    from ..io import format_named
+    files = [f for f in clip_files(request.inputs, kinds=("skeleton",))
+             if f.name.lower().endswith(".mcz")]
+    ext = ""
+    if files and is_batch(request.inputs, files, request.output):
+        if not request.to_format:
+            raise UsageError("decompressing several files needs --to FORMAT (the format of the outputs)")
+        ext = format_named(request.to_format).extensions[0]
+    plan = OutputPlan(request.inputs, files, request.output, ext, request.settings(), request.force)
+    return plan.run(ctx, decompress_task, (request.to_format, request.frames),
+                    lambda d: f"{d['format']}, {d['frames']} frames", fail_fast)
 
 
 # --- the codec report ---------------------------------------------------------------------
