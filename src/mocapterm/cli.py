@@ -234,7 +234,7 @@ def convert(paths, output, to_format, from_format, units, precision, force, as_j
     request = ConvertRequest(tuple(paths), output, to_format, from_format, units, precision,
                              read_options, force)
     batch = convert_files(ctx, request, fail_fast=fail_fast)
-    show_batch(batch, as_json=as_json, label="converting", line=_converted, single=batch.single)
+    show_batch(batch, as_json=as_json, label="converting", line=_converted)
 
 
 def _converted(result) -> str:

@@ -61,12 +61,12 @@ _OPTIONS = (
 
 
 def show_batch(batch: Batch, *, as_json: bool = False, label: str = "working",
-               line: Callable[[FileResult], str] | None = None, single: bool = False) -> None:
+               line: Callable[[FileResult], str] | None = None) -> None:
     """Run ``batch`` showing its progress (see the module docstring), print its summary and
-    exit 1 if a file failed (130 if interrupted). ``single``: one file named as such (not
-    a batch): its one line, or its error alone, and no summary."""
+    exit 1 if a file failed (130 if interrupted). A single file named as such (not a
+    batch: ``batch.single``) gets its one line, or its error alone, and no summary."""
     line = line or _default_line
-    if single:
+    if batch.single:
         return _show_one(batch, as_json, line)
     tty = sys.stderr.isatty() and not as_json
     with _Progress(label, batch, enabled=tty) as progress:
@@ -139,14 +139,13 @@ class _Progress:
             self.bar.start()
             total = self.batch.total_bytes or None
             self.files = self.bar.add_task(self.label, total=total)
-            self.count = 0
         return self
 
     def advance(self, result: FileResult) -> None:
         if self.bar is not None:
-            self.count += 1
+            summary = self.batch.summary
             self.bar.update(self.files, advance=result.size,
-                            description=f"{self.label} {self.count}/{self.batch.summary.total}")
+                            description=f"{self.label} {summary.counted}/{summary.total}")
 
     def echo(self, text: str) -> None:
         if self.bar is not None:

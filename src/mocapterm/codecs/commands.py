@@ -44,8 +44,7 @@ def compress(inputs, output, codec_name, max_error, param_items, force, as_json,
     params = parse_params(param_items, [codec.name], max_error)[codec.name]
     request = CompressRequest(tuple(inputs), output, codec.name, params, read_options, force)
     batch = compress_files(ctx, request, fail_fast=fail_fast)
-    show_batch(batch, as_json=as_json, label=f"compressing ({codec.name})", line=_compressed,
-               single=batch.single)
+    show_batch(batch, as_json=as_json, label=f"compressing ({codec.name})", line=_compressed)
 
 
 def _compressed(result) -> str:
@@ -79,7 +78,7 @@ def decompress(inputs, output, to_format, frames, force, as_json, ctx, fail_fast
         raise UsageError("--json and -o - both print on standard output; choose one")
     request = DecompressRequest(tuple(inputs), output, to_format, parse_frames(frames), force)
     batch = decompress_files(ctx, request, fail_fast=fail_fast)
-    show_batch(batch, as_json=as_json, label="decompressing", line=_decompressed, single=batch.single)
+    show_batch(batch, as_json=as_json, label="decompressing", line=_decompressed)
 
 
 def _decompressed(result) -> str:

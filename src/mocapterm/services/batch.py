@@ -54,41 +54,41 @@ class Summary:
     done: int = 0
     failed: int = 0
     skipped: int = 0
-    bytes: int = 0
     elapsed_s: float = 0.0
-    interrupted: bool = False
     failures: list[FileResult] = field(default_factory=list)
 
     def add(self, result: FileResult) -> None:
         setattr(self, result.status, getattr(self, result.status) + 1)
-        self.bytes += result.size
         if result.failed:
             self.failures.append(result)
+
+    @property
+    def counted(self) -> int:
+        return self.done + self.failed + self.skipped
+
+    @property
+    def interrupted(self) -> bool:
+        """True when the batch ended before every file had a result."""
+        return self.counted < self.total
 
     def line(self) -> str:
         text = f"{self.done} done, {self.failed} failed, {self.skipped} skipped"
         if self.interrupted:
-            text += f" (stopped early: {self.total - self.done - self.failed - self.skipped} not run)"
+            text += f" (stopped early: {self.total - self.counted} not run)"
         return text
-
-    def to_json(self) -> dict:
-        return {"total": self.total, "done": self.done, "failed": self.failed,
-                "skipped": self.skipped, "bytes": self.bytes,
-                "elapsed_s": round(self.elapsed_s, 3), "interrupted": self.interrupted,
-                "failures": [{"path": f.path, "error": f.message} for f in self.failures]}
 
 
 class Batch:
     """The results of a batch as they complete; ``summary`` is complete once iterated."""
 
     def __init__(self, results: Iterable[FileResult], paths: list[str], total_bytes: int = 0,
-                 cancel: threading.Event | None = None):
+                 cancel: threading.Event | None = None, single: bool = False):
         self._results = results
         self.paths = paths                  # the files, in the order they were given
         self.summary = Summary(total=len(paths))
         self.total_bytes = total_bytes
         self.cancel = cancel or threading.Event()
-        self.single = False                 # one file named as such, not a batch
+        self.single = single                # one file named as such, not a batch
 
     def __iter__(self) -> Iterator[FileResult]:
         start = time.perf_counter()
@@ -98,8 +98,6 @@ class Batch:
                 yield result
         finally:
             self.summary.elapsed_s = time.perf_counter() - start
-            counted = self.summary.done + self.summary.failed + self.summary.skipped
-            self.summary.interrupted = counted < self.summary.total
 
     def in_order(self) -> list[FileResult]:
         """Every result, in the order of the files (they complete in any order)."""
@@ -125,18 +123,19 @@ class FileJob:
 
 def run_jobs(ctx, jobs: list[FileJob], finish: Callable[[FileJob, Outcome], FileResult], *,
              fail_fast: bool = False, cancel: threading.Event | None = None,
-             inline_up_to: int = 1) -> Batch:
+             inline_up_to: int = 1, single: bool = False) -> Batch:
     """A batch over ``jobs``: known results first, then the tasks on the context's engine,
     each outcome turned into a FileResult by ``finish`` (in the client process: it may
     record, rename or write a ledger).
 
     Up to ``inline_up_to`` tasks run in this process, one after another, without workers
     or limits: for one file, or a few cheap ones (metadata reads), starting worker
-    processes costs more than the work."""
+    processes costs more than the work. ``single``: one file named as such, not a batch
+    (the CLI shows its line or its error alone)."""
     cancel = cancel or threading.Event()
     total_bytes = sum(j.size for j in jobs)
     results = _results(ctx, jobs, finish, fail_fast, cancel, inline_up_to)
-    return Batch(results, [j.path for j in jobs], total_bytes, cancel)
+    return Batch(results, [j.path for j in jobs], total_bytes, cancel, single)
 
 
 def _results(ctx, jobs, finish, fail_fast, cancel, inline_up_to) -> Iterator[FileResult]:

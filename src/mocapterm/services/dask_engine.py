@@ -144,16 +144,17 @@ class DaskEngine:
 
     # --- the cluster -----------------------------------------------------------------------
 
-    def _count_threads(self, wait_s: float) -> int:
-        """The cluster's worker threads, waiting up to ``wait_s`` for a first worker."""
+    def _count_threads(self, wait_s: float, none_left: str | None = None) -> int:
+        """The cluster's worker threads, waiting up to ``wait_s`` for a first worker; with
+        none, UsageError saying so (``none_left``: what to add when a run lost them all)."""
         threads = sum(self._client.nthreads().values())
         if threads:
             return threads
         try:
             self._client.wait_for_workers(1, timeout=wait_s)
         except TimeoutError:
-            raise UsageError(f"the Dask scheduler at {self.address} has no workers "
-                             f"(start some with `dask worker {self.address}`)") from None
+            why = f"; {none_left}" if none_left else f" (start some with `dask worker {self.address}`)"
+            raise UsageError(f"the Dask scheduler at {self.address} has no workers{why}") from None
         return max(1, sum(self._client.nthreads().values()))
 
     def _check_versions(self) -> None:
@@ -190,7 +191,7 @@ class DaskEngine:
                         yield self._outcome(task, future, result)
                 yield from self._expire(flight)
                 if time.monotonic() - recounted > _RECOUNT_S:
-                    flight.threads = self.workers = self._recount()
+                    flight.threads = self.workers = self._count_threads(_NO_WORKERS_S, "they were lost during the run; what finished is kept")
                     recounted = time.monotonic()
         finally:
             self._cancel(flight.drop_all())
@@ -261,17 +262,6 @@ class DaskEngine:
                                       daemon=True)
             thread.start()
             self._restarts.append(thread)
-
-    def _recount(self) -> int:
-        threads = sum(self._client.nthreads().values())
-        if threads:
-            return threads
-        try:
-            self._client.wait_for_workers(1, timeout=_NO_WORKERS_S)
-        except TimeoutError:
-            raise UsageError(f"the Dask scheduler at {self.address} has no workers left; "
-                             "what finished is kept") from None
-        return max(1, sum(self._client.nthreads().values()))
 
     def _cancel(self, futures: list) -> None:
         if futures:

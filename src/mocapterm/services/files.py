@@ -14,9 +14,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import MocaptermWarning, UsageError
+from ..outputs import prepare_batch_folder
 from .batch import FAILED, SKIPPED, Batch, FileJob, FileResult, result_of, run_jobs
 from .jobs import Task
-from ..outputs import prepare_batch_folder
 from .ledger import Ledger, source_stamp
 
 
@@ -49,10 +49,6 @@ def _size(path: Path) -> int:
         return 0
 
 
-def _show(path) -> str:
-    return os.fspath(path)
-
-
 def task_options(ctx, options: dict) -> dict:
     """Reader options as a task takes them: paths absolute on a Dask cluster too."""
     return {k: task_path(ctx, v) if isinstance(v, os.PathLike) else v for k, v in options.items()}
@@ -82,7 +78,7 @@ def info(ctx, paths, *, format_name: str | None = None, read_options: dict | Non
          units: str | None = None, fail_fast: bool = False) -> Batch:
     """Metadata of each file (``FileResult.data`` is its ``info --json`` object)."""
     files = clip_files(paths)
-    jobs = [FileJob(_show(f), Task(_show(f), info_task,
+    jobs = [FileJob(os.fspath(f), Task(os.fspath(f), info_task,
                                    (task_path(ctx, f), format_name, read_options or {}, units)),
                     size=_size(f)) for f in files]
     return run_jobs(ctx, jobs, result_of, fail_fast=fail_fast, inline_up_to=INFO_INLINE)
@@ -102,7 +98,7 @@ def validate(ctx, paths, *, format_name: str | None = None, read_options: dict |
              fail_fast: bool = False) -> Batch:
     """Each file read in full; its reader's warnings in ``data["warnings"]``."""
     files = clip_files(paths)
-    jobs = [FileJob(_show(f), Task(_show(f), validate_task,
+    jobs = [FileJob(os.fspath(f), Task(os.fspath(f), validate_task,
                                    (task_path(ctx, f), format_name, read_options or {})),
                     size=_size(f)) for f in files]
     return run_jobs(ctx, jobs, result_of, fail_fast=fail_fast)
@@ -192,16 +188,25 @@ class OutputPlan:
             self.targets, self.ledger = {self.files[0]: self.output}, None
 
     def run(self, ctx, task_fn, extra: tuple, describe, fail_fast: bool) -> Batch:
-        """The batch of ``task_fn(source, target, *extra, make_folder)`` over the files."""
+        """The batch of ``task_fn(source, target, *extra, make_folder)`` over the files;
+        ``describe(data)`` is the line of a file done."""
         jobs = []
         for f, target in self.targets.items():
             known = _skip_if_current(self.ledger, f, target, self.settings, self.force)
             args = (task_path(ctx, f), task_path(ctx, target), *extra, self.ledger is not None)
-            jobs.append(FileJob(_show(f), Task(_show(f), task_fn, args), known, _size(f)))
-        batch = run_jobs(ctx, jobs, _recorder(self.ledger, self.targets, self.settings, describe),
-                         fail_fast=fail_fast)
-        batch.single = self.ledger is None
-        return batch
+            jobs.append(FileJob(os.fspath(f), Task(os.fspath(f), task_fn, args), known, _size(f)))
+        by_name = {os.fspath(f): t for f, t in self.targets.items()}
+
+        def finish(job: FileJob, outcome) -> FileResult:
+            """The file's result, and its ledger entry once done."""
+            target = by_name[job.path]
+            result = result_of(job, outcome, describe, output=os.fspath(target))
+            stamp = result.data.pop("source_stamp", None)
+            if self.ledger is not None and not result.failed:
+                self.ledger.record(Path(job.path), target, self.settings, stamp)
+            return result
+
+        return run_jobs(ctx, jobs, finish, fail_fast=fail_fast, single=self.ledger is None)
 
 
 def is_batch(inputs, files, output: Path) -> bool:
@@ -230,22 +235,8 @@ def _skip_if_current(ledger: Ledger | None, source: Path, target: Path, settings
         return None
     try:
         if ledger.is_current(source, target, settings):
-            return FileResult(_show(source), SKIPPED, "up to date", output=_show(target),
+            return FileResult(os.fspath(source), SKIPPED, "up to date", output=os.fspath(target),
                               size=_size(source))
     except OSError as exc:
-        return FileResult(_show(source), FAILED, f"cannot read: {exc.strerror or exc}")
+        return FileResult(os.fspath(source), FAILED, f"cannot read: {exc.strerror or exc}")
     return None
-
-
-def _recorder(ledger: Ledger | None, targets: dict, settings: dict, describe):
-    """The ``finish`` of a writing batch: the result, and the ledger entry of a done file."""
-    by_name = {_show(f): t for f, t in targets.items()}
-
-    def finish(job: FileJob, outcome) -> FileResult:
-        target = by_name[job.path]
-        result = result_of(job, outcome, describe, output=_show(target))
-        stamp = result.data.pop("source_stamp", None)
-        if ledger is not None and not result.failed:
-            ledger.record(Path(job.path), target, settings, stamp)
-        return result
-    return finish

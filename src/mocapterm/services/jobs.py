@@ -67,6 +67,8 @@ class Limits:
         return f"stopped after the time limit of {self.timeout_s:g} s (--timeout)"
 
     def describe_memory(self) -> str:
+        if not self.memory_bytes:
+            return "ran out of memory"
         return f"stopped at the memory limit of {self.memory_bytes / 2**20:.0f} MiB (--memory-limit)"
 
 

@@ -49,13 +49,13 @@ class _Worker:
         self.inbox.send(sys.path)
         self.task: Task | None = None
         self.ready = False
-        self.timeout_s: float | None = None
+        self.timeout_s = limits.timeout_s
         self.deadline = float("inf")
 
-    def give(self, task: Task, timeout_s: float | None) -> None:
+    def give(self, task: Task) -> None:
         """Hand over a task; its time starts once the worker is ready (a worker's start-up,
         slow on a loaded machine, is not the task's)."""
-        self.task, self.timeout_s = task, timeout_s
+        self.task = task
         self.deadline = float("inf")
         if self.ready:
             self._start_clock()
@@ -132,28 +132,23 @@ class LocalEngine:
     def _hand_out(self, queue: deque, running: list[_Worker], cancel) -> None:
         while queue and len(running) < self.workers and not _set(cancel):
             worker = self._idle.pop() if self._idle else _Worker(self.limits)
-            worker.give(queue.popleft(), self.limits.timeout_s)
+            worker.give(queue.popleft())
             running.append(worker)
 
     def _collect(self, running: list[_Worker]) -> list[tuple[Outcome, _Worker, bool]]:
         """Wait a little for results, deaths and deadlines: (outcome, worker, reusable)."""
-        by_handle = {}
-        for worker in running:
-            by_handle[worker.conn] = worker         # (a worker that dies closes it: EOF)
+        by_conn = {worker.conn: worker for worker in running}   # a worker that dies closes its own
         finished: dict[int, tuple[Outcome, _Worker, bool]] = {}
-        for ready in wait(list(by_handle), timeout=_POLL_S):
-            worker = by_handle[ready]
-            if id(worker) in finished:
-                continue
-            outcome = self._receive(worker) if ready is worker.conn else None
+        for conn in wait(list(by_conn), timeout=_POLL_S):
+            worker = by_conn[conn]
+            outcome = self._receive(worker)
             if outcome == READY:
                 worker.became_ready()
-                continue
-            if outcome is None:
+            elif outcome is None:
                 finished[id(worker)] = (self._lost(worker), worker, False)
-            else:
-                fresh = outcome.error is None or not outcome.error.startswith("stopped at the memory")
-                finished[id(worker)] = (outcome, worker, fresh and worker.alive)
+            else:       # a worker that ran out of memory exits: a fresh one takes the next task
+                reusable = outcome.error != self.limits.describe_memory() and worker.alive
+                finished[id(worker)] = (outcome, worker, reusable)
         now = time.monotonic()
         for worker in running:
             if worker.deadline < now and id(worker) not in finished:

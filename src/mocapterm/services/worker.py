@@ -32,8 +32,7 @@ def serve(inbox: Connection, outbox: Connection, memory_bytes: int) -> None:
         try:
             outcome = run_inline(task)
         except MemoryError:
-            outbox.send(Outcome(task.key, error=Limits(None, memory_bytes or None).describe_memory()
-                                if memory_bytes else "ran out of memory"))
+            outbox.send(Outcome(task.key, error=Limits(None, memory_bytes or None).describe_memory()))
             return                                  # a fresh worker for what comes next
         outbox.send(outcome)
 
