@@ -1,7 +1,7 @@
 """What every batch command shares on the command line: the runner options, the progress
 display and the ending.
 
-Options (``batch_options``): ``--jobs N`` (worker processes, default one a core),
+Options (``batch_options``): ``--jobs N`` (worker processes, default one per core),
 ``--scheduler tcp://HOST:PORT`` (a Dask cluster; or $MOCAPTERM_SCHEDULER), ``--timeout
 SECONDS`` and ``--memory-limit SIZE`` per file, ``--fail-fast``.
 
@@ -18,13 +18,14 @@ import functools
 import json
 import sys
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import click
 
-from .services.batch import Batch, FileResult
-from .services.context import RunnerSettings, active
-from .services.jobs import parse_bytes
 from .text import printable
+
+if TYPE_CHECKING:       # the services are imported when a batch runs, not at every start
+    from .services.batch import Batch, FileResult
 
 
 def batch_options(command):
@@ -33,6 +34,8 @@ def batch_options(command):
 
     @functools.wraps(command)
     def wrapper(*args, jobs=None, scheduler=None, timeout=None, memory_limit=None, **kwargs):
+        from .services.context import RunnerSettings, active
+        from .services.jobs import parse_bytes
         settings = RunnerSettings(jobs=jobs or None, scheduler=scheduler, timeout_s=timeout,
                                   memory_bytes=parse_bytes(memory_limit) if memory_limit else None)
         ctx = active().with_runner(**settings.__dict__)
@@ -46,7 +49,7 @@ def batch_options(command):
 
 _OPTIONS = (
     click.option("--jobs", "-j", type=click.IntRange(0, 256), default=None,
-                 help="Worker processes (default 0: one a core)."),
+                 help="Worker processes (default 0: one per core)."),
     click.option("--scheduler", metavar="tcp://HOST:PORT",
                  help="Run on this Dask scheduler's workers (default: $MOCAPTERM_SCHEDULER, "
                       "else local workers; docs/scale.md)."),

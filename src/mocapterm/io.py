@@ -14,7 +14,6 @@ from .core.motion import Motion
 from .errors import FormatError, MocaptermError, MocaptermWarning, PluginError, UsageError
 from .formats.base import SNIFF_BYTES, FormatPlugin
 from .info import ClipInfo
-from .outputs import atomic_write, is_stdout
 from .plugins import get_registry
 from .text import printable
 
@@ -299,10 +298,15 @@ def save(data: Motion | Markers, path: str | os.PathLike, format: str | FormatPl
     return fmt
 
 
+def _is_stdout(path) -> bool:
+    from .outputs import is_stdout as named_stdout
+    return named_stdout(path)
+
+
 def _writer_for(path, format: str | FormatPlugin | None) -> FormatPlugin:
     if format:
         return format_named(format)
-    if is_stdout(path):
+    if _is_stdout(path):
         raise UsageError("-: standard output has no extension to pick a format from; name "
                          "one (--to bvh, --to trc, ...)")
     writers = [f for f in formats_for_extension(path) if f.can_write]
@@ -321,6 +325,7 @@ def atomic_output(path: str | os.PathLike, inputs: Iterable[str | os.PathLike] =
 
     The temporary file has the target's own name, in a hidden folder beside it, so a
     writer that records its file's name (TRC's header) records the right one."""
+    from .outputs import atomic_write        # (when something is written, not at every start)
     return atomic_write(path, inputs, stdout_name=stdout_name)
 
 
@@ -328,7 +333,7 @@ def save_as(data: Motion | Markers, path: str | os.PathLike, format: str | Forma
             *, inputs: Iterable[str | os.PathLike] = (), **options) -> FormatPlugin:
     """Like save, but a skeleton motion becomes joint-position markers when the target
     format takes only markers (BVH -> TRC)."""
-    fmt = format_named(format) if format else (None if is_stdout(path) else next(
+    fmt = format_named(format) if format else (None if _is_stdout(path) else next(
         (f for f in formats_for_extension(path) if f.can_write), None))
     if fmt is not None and isinstance(data, Motion) and "skeleton" not in fmt.writes and "markers" in fmt.writes:
         data = Markers.from_motion(data)

@@ -45,7 +45,7 @@ def parse_params(items, codec_names, max_error: str | None = None, *, where: str
 
 
 def _give_error_bound(out: dict, codec_names, max_error: str, get_codec) -> None:
-    from .commands import parse_length_cm
+    from ..core.units import parse_length_cm
     cm = parse_length_cm(max_error)
     takers = [c for c in codec_names if "max_error" in get_codec(c).parameters]
     if not takers:

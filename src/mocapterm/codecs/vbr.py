@@ -30,7 +30,6 @@ from ..plugins import hookimpl
 from .base import Codec, Encoded, Parameter, check_frames, split_frames
 from .metrics import shell_distances
 from .vbr_clip import FORMAT_VERSION, write_clip
-from .vbr_decode import check_chunks, decode
 from .vbr_search import ChunkRefiner, Search, leverage
 from .vbr_stream import write_chunks
 from .vbr_tracks import tracks_of
@@ -74,6 +73,7 @@ class VBRCodec(Codec):
     def decode_frames(self, header, params, codec_data: bytes, chunks, start: int, stop: int):
         """Rows [start, stop) of the chunks' frames: only those rows are rebuilt (the C
         decoder; the numpy one decodes the chunks and slices)."""
+        from .vbr_decode import check_chunks, decode     # (on first decode, not at every start)
         check_chunks(chunks, self._chunk_frames(params))
         n_joints = header.skeleton.n_joints
         arrays = decode(codec_data, n_joints, chunks, start, stop)

@@ -29,18 +29,14 @@ def register_joint_maps(register):
 
 
 def _frames(text: str | None) -> tuple[int, int | None] | None:
+    """``--frames A:B`` as (start, stop or None): the grammar of ``decompress --frames``,
+    with a colon and a range that is not empty."""
     from ..errors import UsageError
-    if text is None:
-        return None
-    a, sep, b = text.partition(":")
-    try:
-        start = int(a) if a else 0
-        stop = int(b) if b else None
-    except ValueError:
-        raise UsageError(f"--frames {text}: expected A:B, frame numbers (B exclusive)") from None
-    if not sep or start < 0 or (stop is not None and stop <= start):
+    from ..services.compression import parse_frames
+    frames = parse_frames(text)
+    if frames is not None and (":" not in text or (frames[1] is not None and frames[1] <= frames[0])):
         raise UsageError(f"--frames {text}: expected A:B with 0 <= A < B")
-    return start, stop
+    return frames
 
 
 def _fill(cat, quiet: bool) -> None:

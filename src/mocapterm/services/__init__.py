@@ -5,11 +5,16 @@ an :class:`AppContext` and its request, and gives a :class:`Batch`: one
 :class:`FileResult` per file as each completes (done, failed with its one-line message,
 or skipped as up to date) and a :class:`Summary` at the end. The per-file work runs on the
 context's job runner: local worker processes, or a Dask cluster.
+
+Names are imported on first use: every start loads the plugins through the active
+context, and should not pay for the batch machinery then.
 """
 
-from .batch import Batch, FileResult, Summary
-from .context import AppContext, RunnerSettings, active, activate
-from .jobs import Limits, Outcome, Task
+from .._lazy import lazy_exports
 
-__all__ = ["AppContext", "Batch", "FileResult", "Limits", "Outcome", "RunnerSettings", "Summary",
-           "Task", "activate", "active"]
+_EXPORTS = {
+    "Batch": ".batch", "FileResult": ".batch", "Summary": ".batch",
+    "AppContext": ".context", "RunnerSettings": ".context", "active": ".context",
+    "activate": ".context", "Limits": ".jobs", "Outcome": ".jobs", "Task": ".jobs",
+}
+__getattr__, __all__ = lazy_exports(__name__, _EXPORTS)

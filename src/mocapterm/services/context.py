@@ -12,8 +12,10 @@ import contextlib
 import os
 import threading
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
-from .jobs import Engine, Limits
+if TYPE_CHECKING:
+    from .jobs import Engine, Limits
 
 SCHEDULER_ENV = "MOCAPTERM_SCHEDULER"
 
@@ -28,6 +30,7 @@ class RunnerSettings:
     memory_bytes: int | None = None
 
     def limits(self, workers: int) -> Limits:
+        from .jobs import Limits
         base = Limits.default(workers)
         return Limits(self.timeout_s if self.timeout_s is not None else base.timeout_s,
                       self.memory_bytes if self.memory_bytes is not None else base.memory_bytes)

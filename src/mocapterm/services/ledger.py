@@ -15,13 +15,10 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..library.probe import file_hash        # the catalogue's content hash (sha256)
+
 LEDGER_DIR = ".mocapterm"
 LEDGER_NAME = "outputs.jsonl"
-
-
-def file_hash(path: Path) -> str:
-    with open(path, "rb") as f:
-        return hashlib.file_digest(f, "sha256").hexdigest()
 
 
 def source_stamp(path) -> dict:
