@@ -188,3 +188,15 @@ def test_decompress_a_folder_of_containers_and_run_it_again(tmp_path, corpus):
     assert sum("junk.mcz" in line for line in again.stderr.splitlines()) == 1   # named once
     refused = mocapterm("decompress", packed, "-o", out)
     assert refused.returncode == 1 and "needs --to FORMAT" in refused.stderr
+
+
+def test_a_fifo_where_the_ledger_goes_is_refused_not_waited_on(tmp_path):
+    """Reading a FIFO as the ledger would block the batch forever: one line instead."""
+    src = tmp_path / "takes"
+    src.mkdir()
+    for name in ("a.bvh", "b.bvh"):
+        shutil.copyfile(Path(__file__).resolve().parents[1] / "sample_data" / "xia_angry_walk.bvh", src / name)
+    (tmp_path / "out" / ".mocapterm").mkdir(parents=True)
+    os.mkfifo(tmp_path / "out" / ".mocapterm" / "outputs.jsonl")
+    r = mocapterm("compress", src, "-o", tmp_path / "out", "--codec", "lossless", timeout=60)
+    assert r.returncode == 1 and r.stderr.count("\n") == 1 and "outputs.jsonl" in r.stderr, r.stderr

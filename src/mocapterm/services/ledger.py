@@ -44,7 +44,12 @@ class Ledger:
 
     @classmethod
     def open(cls, folder: Path) -> "Ledger":
+        """The ledger of ``folder`` (empty when it has none). A ledger path that is a FIFO,
+        a device or a folder is refused in one line (reading it could block forever)."""
+        from ..outputs import check_output
         ledger = cls(Path(folder))
+        if os.path.lexists(ledger.path):
+            check_output(ledger.path)
         try:
             with open(ledger.path, encoding="utf-8", errors="surrogateescape") as f:
                 for line in f:
