@@ -28,7 +28,7 @@ of workers; the speed-up from workers then shows only when that share exceeds on
 Goals (issue 12): 2 local workers >= 1.8x one worker for compress on this 2-core machine, and
 the Dask engine within 15% of the local one on the same two workers. Also measured: the
 catalogue writer alone (rows/s committed by Catalog.record, in batches as a scan commits
-them) and the client's own work for a compressed file (ledger entry: stat, hash, append),
+them) and the client's own work for a compressed file (its ledger entry: a stat and one line appended),
 the two rates a single client caps a cluster at (docs/scale.md's projection).
 """
 
@@ -198,17 +198,19 @@ def catalogue_writer(scratch: Path, rows: int, unique: bool, batch: int = 48) ->
 
 
 def ledger_cost(archive: Path, scratch: Path, n: int = 500) -> float:
-    """Milliseconds the client spends on one compressed file's ledger entry."""
-    from mocapterm.services.ledger import Ledger
+    """Milliseconds the client spends on one compressed file's ledger entry (the source's
+    stamp, with its hash, comes from the worker, as in a batch)."""
+    from mocapterm.services.ledger import Ledger, source_stamp
     files = sorted(archive.rglob("*.bvh"))[:n]
+    stamps = [source_stamp(f) for f in files]
     out = scratch / "ledger"
     out.mkdir()
     target = out / "x.mcz"
     target.write_bytes(b"x")
     ledger = Ledger.open(out)
     start = time.perf_counter()
-    for f in files:
-        ledger.record(f, target, {"op": "compress"})
+    for f, stamp in zip(files, stamps):
+        ledger.record(f, target, {"op": "compress"}, stamp)
     return 1000 * (time.perf_counter() - start) / len(files)
 
 
@@ -249,7 +251,7 @@ def main(argv=None) -> None:
             kind = "a hash each" if unique else "12 hashes shared"
             print(f"catalogue writer alone (Catalog.record, batches of 48, {kind}): "
                   f"{wall:,.0f} rows/s, {cpu:,.0f} rows a CPU second")
-        print(f"client's ledger entry per compressed file (stat, sha256 of the source, append): "
+        print(f"client's ledger entry per compressed file (the output's stat, one line appended): "
               f"{ledger_cost(archive, scratch):.2f} ms")
         print(f"# load average after: {os.getloadavg()[0]:.2f}")
 

@@ -167,22 +167,66 @@ def test_a_lost_worker_fails_its_task_alone(address):
     _wait_for_workers(address, 2)
 
 
-def test_tasks_in_flight_stay_bounded(address):
+@pytest.mark.parametrize("group_s", [0.0, dask_engine.GROUP_S])
+def test_tasks_in_flight_stay_bounded(address, group_s):
     pulled = 0
 
     def tasks():
         nonlocal pulled
-        for i in range(60):
+        for i in range(300):
             pulled += 1
             yield Task(str(i), abs, (-i,))
 
-    with dask_engine.DaskEngine(address, Limits(timeout_s=60), in_flight_per_thread=2) as engine:
-        bound = engine.workers * 2
+    with dask_engine.DaskEngine(address, Limits(timeout_s=60), in_flight_per_thread=2,
+                                group_s=group_s) as engine:
+        bound = engine.workers * 2 * (dask_engine.GROUP_MAX if group_s else 1) + 1
         seen = 0
         for _ in engine.run(tasks()):
             assert pulled - seen <= bound
             seen += 1
-    assert seen == pulled == 60
+    assert seen == pulled == 300
+
+
+def _dask_key(i: int) -> tuple[int, str]:
+    """``i``, and the key of the Dask task this runs in (the group's)."""
+    return i, distributed.get_worker().get_current_task()
+
+
+def test_quick_tasks_go_in_groups(address):
+    tasks = [Task(str(i), _dask_key, (i,), size=1000 + i) for i in range(400)]
+    with dask_engine.DaskEngine(address, Limits(timeout_s=60)) as engine:
+        outcomes = list(engine.run(tasks))
+    assert sorted(o.value[0] for o in outcomes) == list(range(400))
+    assert all(o.key == str(o.value[0]) for o in outcomes)
+    groups = {o.value[1] for o in outcomes}
+    # The first tasks go alone (nothing is known of their cost), then in groups of up to 64.
+    assert len(groups) <= 400 // 8
+    assert max(sum(1 for o in outcomes if o.value[1] == g) for g in groups) <= dask_engine.GROUP_MAX
+    with dask_engine.DaskEngine(address, Limits(timeout_s=60), group_s=0) as engine:
+        assert len({o.value[1] for o in engine.run(tasks[:20])}) == 20
+
+
+def test_a_slow_task_in_a_group_fails_alone(address):
+    tasks = ([Task(f"quick{i}", abs, (-i,)) for i in range(60)] + [Task("slow", time.sleep, (60,))]
+             + [Task(f"after{i}", abs, (-i,)) for i in range(10)])
+    start = time.monotonic()
+    with dask_engine.DaskEngine(address, Limits(timeout_s=3.0)) as engine:
+        outcomes = {o.key: o for o in engine.run(tasks)}
+    assert time.monotonic() - start < 40
+    assert "time limit of 3 s" in outcomes["slow"].error
+    assert [o.key for o in outcomes.values() if not o.ok] == ["slow"]
+    assert len(outcomes) == 71
+    _wait_for_workers(address, 2)
+
+
+def test_a_task_that_kills_its_group_s_worker_fails_alone(address):
+    tasks = [Task(f"quick{i}", abs, (-i,)) for i in range(60)] + [Task("dies", os._exit, (1,))]
+    with dask_engine.DaskEngine(address, Limits(timeout_s=60)) as engine:
+        outcomes = {o.key: o for o in engine.run(tasks)}
+    assert "worker died 2 times" in outcomes["dies"].error
+    assert [o.key for o in outcomes.values() if not o.ok] == ["dies"]
+    assert len(outcomes) == 61
+    _wait_for_workers(address, 2)
 
 
 def test_cancel_stops_submitting(address):

@@ -11,7 +11,7 @@ from __future__ import annotations
 import threading
 import time
 from collections.abc import Callable, Iterable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from .jobs import Outcome, Task, run_inline
@@ -165,8 +165,16 @@ def _outcomes(ctx, pending: dict[str, FileJob], cancel, inline_up_to) -> Iterato
             yield job, run_inline(job.task, ctx.debug)
         return
     with ctx.engine(len(pending)) as engine:
-        for outcome in engine.run([j.task for j in pending.values()], cancel):
+        for outcome in engine.run(_largest_first(pending.values()), cancel):
             yield pending[outcome.key], outcome
+
+
+def _largest_first(jobs: Iterable[FileJob]) -> list[Task]:
+    """The jobs' tasks, the largest files first, each with its file's size: the batch does
+    not end waiting on one worker's big file while the others are idle, and an engine
+    that groups small tasks (Dask's) knows their sizes."""
+    ordered = sorted(jobs, key=lambda j: j.size, reverse=True)
+    return [j.task if j.task.size else replace(j.task, size=j.size) for j in ordered]
 
 
 def result_of(job: FileJob, outcome: Outcome, describe: Callable[[Any], str] | None = None,

@@ -9,7 +9,15 @@ send back each outcome (a few hundred bytes), not data to merge.
 - **Connecting.** An address nothing answers on is one UsageError within the connect
   timeout (5 s), and so is a scheduler without workers, or a worker that cannot import
   mocapterm or has another version of it.
-- **In flight.** At most ``in_flight_per_thread`` (3) tasks a worker thread are on the
+- **Groups.** A Dask task costs the client and the scheduler a few milliseconds, as much
+  as a small file's work, so the engine sends tasks in groups: one Dask task runs a
+  group's tasks one after another and returns each one's outcome. A group is sized to
+  about ``group_s`` (0.5 s) of work, estimated from the run's completed groups (the
+  worker times them) and the tasks' sizes in bytes; until a group has completed, and
+  with ``group_s=0``, every task goes alone. A group that fails as a whole (past the time
+  limit, its worker lost) is run again one task at a time, so only the task at fault
+  fails: such a task has had its time limit twice before it is reported.
+- **In flight.** At most ``in_flight_per_thread`` (3) groups a worker thread are on the
   cluster at once; the next is submitted as one completes, so 10^5 files never all go
   to the scheduler, and the client's memory stays bounded. The cluster's threads are
   counted again every few seconds (workers that join are used).
@@ -53,6 +61,8 @@ from .jobs import Limits, Outcome, Task, internal_error, run_inline
 CONNECT_TIMEOUT_S = 5.0
 RETRIES = 2                     # a task that raises on a worker; a lost worker is the scheduler's
 IN_FLIGHT_PER_THREAD = 3
+GROUP_S = 0.5                   # the work a Dask task is sized to: its overhead stays ~2%
+GROUP_MAX = 64                  # tasks a group holds at most
 DEFAULT_PORT = 8786             # dask scheduler's default
 INSTALL_HINT = "pip install 'mocapterm[dask]'"
 _POLL_S = 0.25                  # the longest wait between looks at deadlines and cancel
@@ -66,6 +76,14 @@ def run_task(task: Task) -> Outcome:
         return run_inline(task)
     except MemoryError:
         return Outcome(task.key, error="ran out of memory on its Dask worker")
+
+
+def run_group(tasks: list[Task]) -> tuple[list[Outcome], float]:
+    """A group's tasks one after another on a Dask worker: their outcomes, and the seconds
+    they took (the client sizes the next groups by it)."""
+    start = time.perf_counter()
+    outcomes = [run_task(task) for task in tasks]
+    return outcomes, time.perf_counter() - start
 
 
 def mocapterm_version() -> str:
@@ -125,11 +143,12 @@ class DaskEngine:
 
     def __init__(self, address: str, limits: Limits | None = None, *,
                  connect_timeout_s: float = CONNECT_TIMEOUT_S, retries: int = RETRIES,
-                 in_flight_per_thread: int = IN_FLIGHT_PER_THREAD):
+                 in_flight_per_thread: int = IN_FLIGHT_PER_THREAD, group_s: float = GROUP_S):
         self.address = address
         self.limits = limits or Limits.default(1)
         self.retries = retries
         self.in_flight_per_thread = max(1, in_flight_per_thread)
+        self.group_s = group_s
         self._distributed = load_distributed()
         self._client = connect(address, connect_timeout_s)
         try:
@@ -173,41 +192,54 @@ class DaskEngine:
     def run(self, tasks: Iterable[Task], cancel: threading.Event | None = None) -> Iterator[Outcome]:
         """Yield one Outcome per task as each completes (see the module docstring)."""
         flight = _Flight(self.limits.timeout_s, self.workers)
+        groups = _Groups(tasks, self.group_s)
         done = self._distributed.as_completed(loop=self._client.loop, with_results=True,
                                               raise_errors=False)
-        source, recounted = iter(tasks), time.monotonic()
+        recounted = time.monotonic()
         try:
             while True:
                 if cancel is not None and cancel.is_set():
                     self._cancel(flight.drop_unstarted())
-                    source = iter(())
+                    groups.stop()
                 else:
-                    self._submit(source, flight, done)
+                    self._submit(groups, flight, done)
                 if not flight:
                     return
                 for future, result in _ready(done, flight.wait_s()):
-                    task = flight.pop(future.key)
-                    if task is not None:            # else it was already timed out
-                        yield self._outcome(task, future, result)
-                yield from self._expire(flight)
+                    group = flight.pop(future.key)
+                    if group is not None:           # else it was already timed out
+                        yield from self._outcomes(group, future, result, groups)
+                yield from self._expire(flight, groups)
                 if time.monotonic() - recounted > _RECOUNT_S:
                     flight.threads = self.workers = self._count_threads(_NO_WORKERS_S, "they were lost during the run; what finished is kept")
                     recounted = time.monotonic()
         finally:
             self._cancel(flight.drop_all())
 
-    def _submit(self, source: Iterator[Task], flight: "_Flight", done) -> None:
-        room = self.workers * self.in_flight_per_thread - len(flight)
-        for task in itertools.islice(source, max(0, room)):
-            future = self._client.submit(run_task, task, key=next(self._keys),
+    def _submit(self, groups: "_Groups", flight: "_Flight", done) -> None:
+        for _ in range(self.workers * self.in_flight_per_thread - len(flight)):
+            group = groups.next()
+            if not group:
+                return
+            future = self._client.submit(run_group, group, key=next(self._keys),
                                          retries=self.retries, pure=False)
-            flight.add(future.key, task, future)
+            flight.add(future.key, group, future)
             done.add(future)
 
+    def _outcomes(self, group: list[Task], future, result, groups: "_Groups") -> Iterator[Outcome]:
+        """The outcomes of a completed future (``result``: what as_completed fetched). A
+        group that failed as a whole goes back to be run one task at a time."""
+        if future.status == "finished" and isinstance(result, tuple):
+            outcomes, seconds = result
+            groups.learn(group, seconds)
+            yield from outcomes
+        elif len(group) > 1:
+            groups.retry_alone(group)
+        else:
+            yield self._outcome(group[0], future, result)
+
     def _outcome(self, task: Task, future, result) -> Outcome:
-        """The Outcome of a completed future (``result``: what as_completed fetched)."""
-        if future.status == "finished" and isinstance(result, Outcome):
-            return result
+        """The Outcome of a task whose future did not finish with its outcomes."""
         if future.status == "error":
             _, exc, tb = result
             import traceback
@@ -228,19 +260,23 @@ class DaskEngine:
                     f"{mocapterm_version()} on every worker")
         return "the Dask worker failed to run it: " + internal_error(exc)
 
-    def _expire(self, flight: "_Flight") -> Iterator[Outcome]:
-        """Time out the tasks past their deadline, and restart the workers running them.
-        The other tasks those workers hold run again elsewhere: their clocks start again."""
+    def _expire(self, flight: "_Flight", groups: "_Groups") -> Iterator[Outcome]:
+        """Time out the groups past their deadline, and restart the workers running them.
+        The other tasks those workers hold run again elsewhere: their clocks start again.
+        A group of several tasks runs again one task at a time; a task alone has failed."""
         overdue = flight.overdue()
         if not overdue:
             return
         stuck = self._workers_holding(overdue)
-        tasks = [flight.pop(key, keep=True) for key in overdue]
-        self._cancel([future for _, future in tasks])
+        entries = [flight.pop(key, keep=True) for key in overdue]
+        self._cancel([future for _, future in entries])
         self._restart(sorted(stuck))
         flight.restart_clocks(key for keys in stuck.values() for key in keys)
-        for task, _ in tasks:
-            yield Outcome(task.key, error=self.limits.describe_timeout())
+        for group, _ in entries:
+            if len(group) > 1:
+                groups.retry_alone(group)
+            else:
+                yield Outcome(group[0].key, error=self.limits.describe_timeout())
 
     def _workers_holding(self, keys: list[str]) -> dict[str, list[str]]:
         """The workers that hold one of ``keys``, and every task each holds."""
@@ -284,29 +320,29 @@ class DaskEngine:
 
 
 class _Flight:
-    """The tasks on the cluster, by Dask key: their futures, and clocks for the time limit.
+    """The groups on the cluster, by Dask key: their futures, and clocks for the time limit.
 
-    A task's clock starts when it is estimated to start running: when fewer tasks than the
-    cluster's threads have a running clock, the oldest waiting task's starts (the scheduler
-    hands tasks out in the order they were submitted)."""
+    A group's clock starts when it is estimated to start running: when fewer groups than
+    the cluster's threads have a running clock, the oldest waiting group's starts (the
+    scheduler hands them out in the order they were submitted)."""
 
     def __init__(self, timeout_s: float | None, threads: int):
         self.timeout_s = timeout_s
         self.threads = threads
-        self.tasks: dict[str, tuple[Task, object]] = {}
+        self.tasks: dict[str, tuple[list[Task], object]] = {}
         self.waiting: deque[str] = deque()          # keys whose clock has not started
         self.deadlines: dict[str, float] = {}       # keys estimated running -> deadline
 
     def __len__(self) -> int:
         return len(self.tasks)
 
-    def add(self, key: str, task: Task, future) -> None:
-        self.tasks[key] = (task, future)
+    def add(self, key: str, group: list[Task], future) -> None:
+        self.tasks[key] = (group, future)
         self.waiting.append(key)
         self._start_clocks()
 
     def pop(self, key: str, keep: bool = False):
-        """Forget a task: its Task (or (Task, future) with ``keep``); None if unknown."""
+        """Forget a group: its tasks (or (tasks, future) with ``keep``); None if unknown."""
         entry = self.tasks.pop(key, None)
         self.deadlines.pop(key, None)
         self._start_clocks()
@@ -349,6 +385,65 @@ class _Flight:
         self.waiting.clear()
         self.deadlines.clear()
         return futures
+
+
+class _Groups:
+    """The run's tasks in groups of about ``group_s`` seconds of work (see the module
+    docstring): tasks that failed in a group come first, each alone."""
+
+    def __init__(self, tasks: Iterable[Task], group_s: float):
+        self.source = iter(tasks)
+        self.group_s = group_s
+        self.alone: deque[Task] = deque()           # to run one at a time
+        self.held: Task | None = None               # the task that did not fit the last group
+        self.tasks = self.bytes = 0                 # what the completed groups held
+        self.seconds = 0.0                          # and took
+
+    def next(self) -> list[Task]:
+        """The next group to submit; empty when every task has been handed out."""
+        if self.alone:
+            return [self.alone.popleft()]
+        first = self._take()
+        if first is None:
+            return []
+        group, budget = [first], self.group_s - self._cost(first)
+        while len(group) < GROUP_MAX and budget > 0:
+            task = self._take()
+            if task is None:
+                break
+            budget -= self._cost(task)
+            if budget < 0:
+                self.held = task
+                break
+            group.append(task)
+        return group
+
+    def _take(self) -> Task | None:
+        task, self.held = self.held, None
+        return task if task is not None else next(self.source, None)
+
+    def _cost(self, task: Task) -> float:
+        """The seconds a task is estimated to take: the completed groups' time a byte (a
+        task, when sizes are unknown); infinite before any group completed."""
+        if not self.tasks:
+            return math.inf
+        per_task = self.seconds / self.tasks
+        if task.size and self.bytes:
+            return per_task * task.size / (self.bytes / self.tasks)
+        return per_task
+
+    def learn(self, group: list[Task], seconds: float) -> None:
+        self.tasks += len(group)
+        self.bytes += sum(t.size for t in group)
+        self.seconds += seconds
+
+    def retry_alone(self, group: list[Task]) -> None:
+        self.alone.extend(group)
+
+    def stop(self) -> None:
+        """Hand out nothing more."""
+        self.source, self.held = iter(()), None
+        self.alone.clear()
 
 
 def _ready(done, wait_s: float) -> list:
