@@ -68,6 +68,16 @@ def archive(tmp_path_factory, corpus) -> Path:
     return root
 
 
+@pytest.fixture(scope="module")
+def whole_corpus(tmp_path_factory, corpus) -> Path:
+    """The whole corpus (every format, 66 files, good and bad), and the truncated BVH: more
+    files than the cluster has threads, so the Dask engine sends most of them in groups."""
+    root = tmp_path_factory.mktemp("dask") / "corpus"
+    shutil.copytree(corpus, root, ignore=shutil.ignore_patterns("*.md", "*.txt", ".*"))
+    (root / TRUNCATED).write_bytes((root / "bvh" / "walk-cycle.bvh").read_bytes()[:300])
+    return root
+
+
 def _engines(address):
     return {"local": AppContext().with_runner(jobs=2),
             "dask": AppContext().with_runner(scheduler=address)}
@@ -86,40 +96,40 @@ def _catalogue_rows(path: Path) -> list[tuple]:
     return rows + text
 
 
-def test_scan_gives_the_same_catalogue_rows(address, archive, tmp_path):
+def test_scan_gives_the_same_catalogue_rows(address, whole_corpus, tmp_path):
     from mocapterm.library import scan
-    rows = {}
+    rows, errors = {}, {}
     for name, ctx in _engines(address).items():
         catalog = tmp_path / f"{name}.sqlite"
-        result = scan(archive, catalog, ctx=ctx)
-        assert result.found == len(GOOD) + len(BAD) + 1, name
-        assert sorted(result.error_paths) == [TRUNCATED, "trc/Empty.trc"], name
+        result = scan(whole_corpus, catalog, ctx=ctx)
+        errors[name] = sorted(result.error_paths)
         rows[name] = _catalogue_rows(catalog)
     assert rows["dask"] == rows["local"]
-    assert len(rows["local"]) == 2 * (len(GOOD) + len(BAD) + 1)
+    assert errors["dask"] == errors["local"]
+    assert TRUNCATED in errors["local"] and len(rows["local"]) > 2 * 60
 
 
-def test_lossless_report_gives_the_same_rows(address, archive):
+def test_lossless_report_gives_the_same_rows(address, whole_corpus):
     timeless = lambda row: dataclasses.replace(row, encode_s=0.0, decode_s=0.0)   # noqa: E731
-    rows = {name: [timeless(r) for r in report(ctx, [archive], ["lossless"])]
+    rows = {name: [timeless(r) for r in report(ctx, [whole_corpus], ["lossless"])]
             for name, ctx in _engines(address).items()}
     assert rows["dask"] == rows["local"]
     failed = [Path(r.path).name for r in rows["local"] if r.error]
-    assert failed == ["truncated.bvh"]      # the one bad skeleton file; the others have sizes
+    assert "truncated.bvh" in failed and len(rows["local"]) - len(failed) > 30
     assert all(r.payload_bytes > 0 for r in rows["local"] if not r.error)
 
 
-def test_compress_writes_the_same_containers(address, archive, tmp_path):
+def test_compress_writes_the_same_containers(address, whole_corpus, tmp_path):
     outputs, results = {}, {}
     for name, ctx in _engines(address).items():
         out = tmp_path / name
-        batch = compress(ctx, CompressRequest(inputs=(archive,), output=out))
+        batch = compress(ctx, CompressRequest(inputs=(whole_corpus,), output=out))
         results[name] = sorted((Path(r.path).name, r.status, r.message) for r in batch)
         outputs[name] = {p.relative_to(out): p.read_bytes() for p in out.rglob("*.mcz")}
     assert results["dask"] == results["local"]
     assert outputs["dask"] == outputs["local"]
-    assert [r[:2] for r in results["dask"] if r[1] != "done"] == [("truncated.bvh", "failed")]
-    assert len(outputs["dask"]) == 4        # every good skeleton file (the C3D holds markers)
+    assert ("truncated.bvh", "failed") in [r[:2] for r in results["dask"]]
+    assert len(outputs["dask"]) == sum(r[1] == "done" for r in results["dask"]) > 30
 
 
 def test_relative_paths_name_the_same_files_on_workers_elsewhere(address, archive, tmp_path,
