@@ -1,8 +1,10 @@
-"""Batches over archives as a user runs them: past bad files, resumed after a kill, non-UTF-8
-names, ASF skeletons beside their takes, and two scans of one catalogue at once."""
+"""Batches over archives as a user runs them: past bad files (unreadable ones too), resumed
+after a kill, non-UTF-8 names, ASF skeletons beside their takes, and two scans of one
+catalogue at once."""
 
 from __future__ import annotations
 
+import ctypes
 import json
 import os
 import shutil
@@ -17,12 +19,61 @@ import pytest
 from .conftest import corpus_files
 
 ODD_NAME = os.fsdecode(b"caf\xe9_take.bvh")       # not valid UTF-8
+SAMPLE = Path(__file__).resolve().parents[1] / "sample_data" / "xia_angry_walk.bvh"
 
 
-def mocapterm(*args, cwd=None, timeout=300) -> subprocess.CompletedProcess:
+def mocapterm(*args, cwd=None, timeout=300, **run) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "mocapterm", *map(str, args)], capture_output=True,
                           text=True, errors="surrogateescape", cwd=cwd, timeout=timeout,
-                          stdin=subprocess.DEVNULL)
+                          stdin=subprocess.DEVNULL, **run)
+
+
+# Linux's prctl(PR_CAPBSET_DROP, cap) and the two capabilities that let root read any file.
+PR_CAPBSET_DROP, CAP_DAC_OVERRIDE, CAP_DAC_READ_SEARCH = 24, 1, 2
+
+
+@pytest.fixture(scope="module")
+def locked_out(tmp_path_factory) -> dict:
+    """Arguments for ``mocapterm(...)`` under which a chmod 000 file really cannot be read.
+
+    Not root: none, the permission bits bind already. Root reads every file through
+    CAP_DAC_OVERRIDE and CAP_DAC_READ_SEARCH, so the command's process drops both from its
+    capability bounding set before it starts, and its worker processes inherit that: it
+    stays root (it owns the test's folders and can run this interpreter, which may live in
+    root's private home where the user nobody cannot), but the permission bits bind it as
+    they bind anyone. Skips when that cannot be done (not Linux, or no CAP_SETPCAP)."""
+    locked = tmp_path_factory.mktemp("probe") / "locked"
+    locked.write_bytes(b"x")
+    locked.chmod(0)
+    run = {}
+    if os.geteuid() == 0:
+        try:
+            prctl = ctypes.CDLL(None, use_errno=True).prctl
+        except (OSError, AttributeError):
+            pytest.skip("running as root and no prctl to drop the capability to read any file")
+
+        def drop_read_anything():
+            for cap in (CAP_DAC_OVERRIDE, CAP_DAC_READ_SEARCH):
+                if prctl(PR_CAPBSET_DROP, cap, 0, 0, 0) != 0:
+                    raise OSError(ctypes.get_errno(), "prctl(PR_CAPBSET_DROP)")
+
+        run = {"preexec_fn": drop_read_anything}
+    try:
+        probe = subprocess.run([sys.executable, "-c", "import sys; open(sys.argv[1])", str(locked)],
+                               capture_output=True, text=True, timeout=60, **run)
+    except subprocess.SubprocessError as exc:
+        pytest.skip(f"running as root and cannot drop the capability to read any file: {exc}")
+    if "PermissionError" not in probe.stderr:
+        pytest.skip("a chmod 000 file stays readable here (root without a way to drop the "
+                    "capability to read any file)")
+    return run
+
+
+def locked_copy(path: Path) -> Path:
+    """A good clip at ``path`` that nobody may read (chmod 000)."""
+    shutil.copyfile(SAMPLE, path)
+    path.chmod(0)
+    return path
 
 
 def deep_bvh(joints: int) -> str:
@@ -38,8 +89,9 @@ def deep_bvh(joints: int) -> str:
 
 @pytest.fixture
 def mixed_archive(tmp_path, corpus):
-    """Good corpus clips beside junk, a 40,000-joint BVH, a 400,000-brace ASE, an empty file
-    and a take whose name is not valid UTF-8."""
+    """Good corpus clips beside junk, a 40,000-joint BVH, a 400,000-brace ASE, an empty file,
+    an unreadable file (run the commands with ``locked_out``) and a take whose name is not
+    valid UTF-8."""
     root = tmp_path / "archive"
     (root / "sub").mkdir(parents=True)
     good = corpus_files("bvh", "Swagger*.bvh", "rest.bvh") + corpus_files("acl", "81_16*")
@@ -50,16 +102,18 @@ def mixed_archive(tmp_path, corpus):
     (root / "empty.bvh").write_bytes(b"")
     (root / "deep.bvh").write_text(deep_bvh(40_000))
     (root / "braces.ase").write_text("*3DSMAX_ASCIIEXPORT 200\n" + "{" * 400_000 + "\n")
-    return root, len(good) + 1, ["junk.bvh", "empty.bvh", "braces.ase"]
+    locked_copy(root / "sub" / "locked.bvh")
+    return root, len(good) + 1, ["junk.bvh", "empty.bvh", "braces.ase", "locked.bvh"]
 
 
-def test_compress_goes_past_every_bad_file_and_names_each_once(mixed_archive, tmp_path):
+def test_compress_goes_past_every_bad_file_and_names_each_once(mixed_archive, tmp_path, locked_out):
     """The 40,000-joint BVH is legal: it may be compressed or stopped at the time limit, but
     the batch ends in bounded time either way, and names it at most once."""
     root, n_good, bad = mixed_archive
     out = tmp_path / "packed" / "here"                  # a batch makes its output folder
     start = time.monotonic()
-    r = mocapterm("compress", root, "-o", out, "--codec", "lossless", "--timeout", "20", timeout=600)
+    r = mocapterm("compress", root, "-o", out, "--codec", "lossless", "--timeout", "20", timeout=600,
+                  **locked_out)
     assert time.monotonic() - start < 300
     assert r.returncode == 1, r.stderr
     made = sorted(p.name for p in out.rglob("*.mcz"))
@@ -69,23 +123,77 @@ def test_compress_goes_past_every_bad_file_and_names_each_once(mixed_archive, tm
     for name in bad:
         assert sum(name in line for line in errors) == 1, (name, r.stderr)
     assert len(errors) == len(bad) + (not deep_done)
+    assert f"error: {root / 'sub' / 'locked.bvh'}: cannot read: permission denied" in errors
+    assert "Traceback" not in r.stderr and "internal error" not in r.stderr
     assert f"{n_good + deep_done} done, {len(bad) + (not deep_done)} failed, 0 skipped" in r.stderr
 
 
-def test_scan_catalogues_every_file_and_lists_the_bad_ones(mixed_archive):
+def test_scan_catalogues_every_file_and_lists_the_bad_ones(mixed_archive, locked_out):
     root, n_good, bad = mixed_archive
-    r = mocapterm("scan", root, "--json", "--timeout", "20", timeout=600)
+    r = mocapterm("scan", root, "--json", "--timeout", "20", timeout=600, **locked_out)
     report = json.loads(r.stdout)
     assert report["found"] == n_good + len(bad) + 1, r.stderr
-    assert set(bad) <= set(report["error_paths"]) <= set(bad) | {"deep.bvh"}
+    errors = {Path(p).name for p in report["error_paths"]}
+    assert len(errors) == len(report["error_paths"])            # each once
+    assert set(bad) <= errors <= set(bad) | {"deep.bvh"}
     from mocapterm.library import Catalog
     with Catalog(root / ".mocapterm" / "catalog.sqlite") as cat:
+        assert cat.get("sub/locked.bvh").error == "cannot read: permission denied"
         odd = cat.get(ODD_NAME)
         assert odd is not None and odd.error is None and odd.frames > 0
         assert odd.name == "caf\\xe9_take"              # shown escaped
         assert ODD_NAME in {c.path for c in cat.search("")}
-    again = mocapterm("scan", root, "--json")
+    again = mocapterm("scan", root, "--json", **locked_out)
     assert json.loads(again.stdout)["unchanged"] == n_good + len(bad) + 1, again.stderr
+
+
+LOCKED = os.path.join("takes", "locked.bvh")
+# Each batch command over a folder of a good file and an unreadable one, or over the
+# unreadable file alone: the stream its failures go to, what starts a failure's line there
+# (every line there for validate), and what says the good file was done.
+UNREADABLE_CASES = {
+    "info": (["info", "takes"], "stderr", "error: ", "good.bvh"),
+    "info one file": (["info", LOCKED], "stderr", "error: ", None),
+    "validate": (["validate", "takes"], "stdout", "", "2 files, 1 bad"),
+    "validate one file": (["validate", LOCKED], "stdout", "", None),
+    "convert": (["convert", "takes", "-o", "out", "--to", "trc"], "stderr", "error: ",
+                "1 done, 1 failed, 0 skipped"),
+    "convert one file": (["convert", LOCKED, "out.trc"], "stderr", "error: ", None),
+    "compress": (["compress", "takes", "-o", "out", "--codec", "lossless"], "stderr", "error: ",
+                 "1 done, 1 failed, 0 skipped"),
+    "compress one file": (["compress", LOCKED, "-o", "out.mcz", "--codec", "lossless"], "stderr",
+                          "error: ", None),
+    "report": (["report", "takes", "--codec", "lossless"], "stdout", "lossless: ", "good.bvh"),
+}
+
+
+@pytest.mark.parametrize("case", UNREADABLE_CASES)
+def test_an_unreadable_file_is_one_line_naming_it(case, tmp_path, locked_out):
+    args, stream, starts, done = UNREADABLE_CASES[case]
+    (tmp_path / "takes").mkdir()
+    shutil.copyfile(SAMPLE, tmp_path / "takes" / "good.bvh")
+    locked_copy(tmp_path / LOCKED)
+    r = mocapterm(*args, cwd=tmp_path, timeout=120, **locked_out)
+    assert r.returncode == 1, r.stderr
+    failures = [line for line in getattr(r, stream).splitlines() if line.startswith(starts)]
+    assert failures == [f"{starts}{LOCKED}: cannot read: permission denied"], r.stdout + r.stderr
+    assert (r.stdout + r.stderr).count("cannot read") == 1, r.stdout + r.stderr
+    assert "Traceback" not in r.stderr and "internal error" not in r.stderr
+    assert done is None or done in r.stdout + r.stderr, r.stdout + r.stderr
+    assert not (tmp_path / "out.trc").exists() and not (tmp_path / "out.mcz").exists()
+
+
+def test_decompress_says_an_unreadable_container_in_one_line(tmp_path, locked_out):
+    (tmp_path / "takes").mkdir()
+    for name in ("good", "locked"):
+        shutil.copyfile(SAMPLE, tmp_path / "takes" / f"{name}.bvh")
+    assert mocapterm("compress", "takes", "-o", "packed", "--codec", "lossless", cwd=tmp_path).returncode == 0
+    (tmp_path / "packed" / "locked.mcz").chmod(0)
+    r = mocapterm("decompress", "packed", "-o", "out", "--to", "bvh", cwd=tmp_path, **locked_out)
+    assert r.returncode == 1 and "1 done, 1 failed, 0 skipped" in r.stderr, r.stderr
+    named = [line for line in r.stderr.splitlines() if "locked" in line]
+    assert named == [f"error: {os.path.join('packed', 'locked.mcz')}: cannot read: permission denied"], r.stderr
+    assert [p.name for p in (tmp_path / "out").glob("*.bvh")] == ["good.bvh"]
 
 
 def test_a_killed_compress_resumes_without_rewriting_finished_outputs(tmp_path, corpus):

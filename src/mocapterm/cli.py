@@ -16,7 +16,7 @@ from pathlib import Path
 import click
 
 from . import __version__
-from .cli_batch import batch_options, show_batch
+from .cli_batch import INPUTS, batch_options, show_batch
 from .cli_read_options import read_option_flags
 from .errors import MocaptermError, MocaptermWarning, UsageError
 from .text import printable
@@ -151,7 +151,7 @@ def _expand(paths) -> list[Path]:
 
 
 @cli.command()
-@click.argument("paths", nargs=-1, required=True, type=click.Path(exists=True, path_type=Path))
+@click.argument("paths", nargs=-1, required=True, type=INPUTS)
 @click.option("--json", "as_json", is_flag=True, help="Print a JSON array, one object a file.")
 @click.option("--format", "format_name", help="Read as this format instead of detecting it (NAME or PLUGIN:NAME).")
 @click.option("--units", help="Override the length unit (m, cm, mm, in, ft, cmu).")
@@ -193,7 +193,7 @@ def _print_info(paths, results):
 
 
 @cli.command()
-@click.argument("paths", nargs=-1, required=True, type=click.Path(path_type=Path))
+@click.argument("paths", nargs=-1, required=True, type=click.Path(readable=False, path_type=Path))
 @click.option("-o", "--output", type=click.Path(path_type=Path),
               help="The output file, or for several inputs or a folder the output folder "
                    "(made if missing; the inputs' folders are kept under it).")
@@ -243,7 +243,7 @@ def _converted(result) -> str:
 
 
 @cli.command()
-@click.argument("paths", nargs=-1, required=True, type=click.Path(exists=True, path_type=Path))
+@click.argument("paths", nargs=-1, required=True, type=INPUTS)
 @click.option("--json", "as_json", is_flag=True, help="Print a JSON array of results.")
 @click.option("--format", "format_name", help="Read as this format instead of detecting it (NAME or PLUGIN:NAME).")
 @read_option_flags

@@ -18,6 +18,7 @@ import functools
 import json
 import sys
 from collections.abc import Callable
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import click
@@ -26,6 +27,11 @@ from .text import printable
 
 if TYPE_CHECKING:       # the services are imported when a batch runs, not at every start
     from .services.batch import Batch, FileResult
+
+
+# The inputs of a batch command: they must exist, but an unreadable one is a failed file of
+# the batch ("PATH: cannot read: permission denied", exit 1), not a usage error.
+INPUTS = click.Path(exists=True, readable=False, path_type=Path)
 
 
 def batch_options(command):

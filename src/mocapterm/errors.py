@@ -36,6 +36,19 @@ class FormatError(MocaptermError):
         return f"{where}: {self.message}"
 
 
+def os_reason(exc: OSError) -> str:
+    """What the operating system said went wrong, in lower case: "permission denied"."""
+    text = exc.strerror or str(exc)
+    return text[:1].lower() + text[1:]
+
+
+def cannot_read(path: str | os.PathLike | None, exc: OSError, **where) -> FormatError:
+    """The error of a file that could not be opened or read, one line for every reader and
+    command: "PATH: cannot read: permission denied". ``where``: ``line`` or ``offset``, as
+    FormatError takes them."""
+    return FormatError(path, f"cannot read: {os_reason(exc)}", **where)
+
+
 class CodecError(MocaptermError):
     """A payload or container that cannot be decoded, or an encoding that cannot be made."""
 

@@ -11,7 +11,8 @@ from pathlib import Path
 from .core import units as _units
 from .core.markers import Markers
 from .core.motion import Motion
-from .errors import FormatError, MocaptermError, MocaptermWarning, PluginError, UsageError
+from .errors import (FormatError, MocaptermError, MocaptermWarning, PluginError, UsageError,
+                     cannot_read)
 from .formats.base import SNIFF_BYTES, FormatPlugin
 from .info import ClipInfo
 from .plugins import get_registry
@@ -81,7 +82,7 @@ def read_head(path: Path) -> bytes:
     except FileNotFoundError:
         raise FormatError(path, "no such file") from None
     except OSError as exc:
-        raise FormatError(path, f"cannot read: {exc.strerror or exc}") from None
+        raise cannot_read(path, exc) from None
 
 
 def _resolve(path, format: str | FormatPlugin | None) -> FormatPlugin:
@@ -208,6 +209,8 @@ def _guarded(path, fn, fmt: FormatPlugin | None = None, method: str = "read"):
             raise _plugin_failed(plugin, fmt, method, path, exc) from exc
         if not isinstance(exc, _FILE_ERRORS):
             raise
+        if isinstance(exc, OSError) and exc.errno is not None:   # the file, or one it names
+            raise cannot_read(exc.filename or path, exc) from exc
         raise FormatError(path, f"cannot be read ({type(exc).__name__}: {exc})") from exc
     msgs = [str(w.message) for w in caught if issubclass(w.category, MocaptermWarning)]
     for w in caught:   # let the caller see them too, once, pointing at its own call

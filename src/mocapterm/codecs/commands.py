@@ -11,7 +11,7 @@ from pathlib import Path
 
 import click
 
-from ..cli_batch import batch_options, show_batch
+from ..cli_batch import INPUTS, batch_options, show_batch
 from ..cli_read_options import read_option_flags
 from ..errors import UsageError
 from ..plugins import hookimpl
@@ -21,7 +21,7 @@ from ..core.units import parse_length_cm  # noqa: F401  (moved to core/units.py;
 
 
 @click.command()
-@click.argument("inputs", nargs=-1, required=True, type=click.Path(exists=True, path_type=Path))
+@click.argument("inputs", nargs=-1, required=True, type=INPUTS)
 @click.option("-o", "--output", required=True, type=click.Path(path_type=Path),
               help="Output .mcz file (one input), or folder (several inputs or a folder; made "
                    "if missing, the inputs' folders kept under it).")
@@ -53,7 +53,7 @@ def _compressed(result) -> str:
 
 
 @click.command()
-@click.argument("inputs", nargs=-1, required=True, type=click.Path(exists=True, path_type=Path))
+@click.argument("inputs", nargs=-1, required=True, type=INPUTS)
 @click.option("-o", "--output", required=True, type=click.Path(path_type=Path),
               help="Output file, its extension picking the format (.bvh, .acl.sjson, ...), or - "
                    "for standard output (with --to); for several inputs or a folder, the "
@@ -87,7 +87,7 @@ def _decompressed(result) -> str:
 
 
 @click.command()
-@click.argument("paths", nargs=-1, required=True, type=click.Path(exists=True, path_type=Path))
+@click.argument("paths", nargs=-1, required=True, type=INPUTS)
 @click.option("--codec", "codec_names", multiple=True, help="Codec (repeatable; default: every installed).")
 @click.option("--json", "fmt", flag_value="json", help="JSON array of rows.")
 @click.option("--csv", "fmt", flag_value="csv", help="CSV rows.")

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.motion import Motion
-from ..errors import CodecError, FormatError, MocaptermError, UsageError
+from ..errors import CodecError, FormatError, MocaptermError, UsageError, cannot_read
 from ..formats.base import FormatPlugin
 from ..info import ClipInfo
 from ..plugins import hookimpl
@@ -159,7 +159,7 @@ class McZFile:
             with open(self.path, "rb") as f:
                 head = f.read(_PREAMBLE.size)
         except OSError as exc:
-            raise FormatError(self.path, f"cannot read: {exc.strerror or exc}") from None
+            raise cannot_read(self.path, exc) from None
         self._first = None                       # chunk 0's arrays, once decoded
         try:
             self._parse(head)
@@ -176,7 +176,7 @@ class McZFile:
                 f.seek(offset)
                 data = f.read(size)
         except OSError as exc:
-            raise FormatError(self.path, f"cannot read: {exc.strerror or exc}", offset=offset) from None
+            raise cannot_read(self.path, exc, offset=offset) from None
         if len(data) != size:
             raise self._err(f"truncated: {size} bytes expected here, the file has {len(data)}", offset)
         return data

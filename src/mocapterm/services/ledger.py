@@ -15,6 +15,7 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..errors import cannot_read
 from ..library.probe import file_hash        # the catalogue's content hash (sha256)
 
 LEDGER_DIR = ".mocapterm"
@@ -23,9 +24,13 @@ LEDGER_NAME = "outputs.jsonl"
 
 def source_stamp(path) -> dict:
     """A source's size, mtime and content hash, taken before it is read (so the entry
-    describes the content the output was made from)."""
-    st = os.stat(path)
-    return {"size": st.st_size, "mtime_ns": st.st_mtime_ns, "sha256": file_hash(Path(path))}
+    describes the content the output was made from). Raises FormatError ("PATH: cannot
+    read: permission denied") for a source that cannot be read."""
+    try:
+        st = os.stat(path)
+        return {"size": st.st_size, "mtime_ns": st.st_mtime_ns, "sha256": file_hash(Path(path))}
+    except OSError as exc:
+        raise cannot_read(path, exc) from None
 
 
 def settings_key(settings: dict) -> str:

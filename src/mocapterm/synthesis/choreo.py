@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.motion import Motion
-from ..errors import FormatError, PluginError
+from ..errors import FormatError, PluginError, cannot_read
 from .base import get_synthesizer
 from .contacts import foot_joints
 from .features import window_frames
@@ -90,7 +90,7 @@ class Plan:
         except UnicodeDecodeError as exc:
             raise FormatError(path, "not UTF-8 text", offset=exc.start) from None
         except OSError as exc:
-            raise FormatError(path, f"cannot read: {exc.strerror or exc}") from None
+            raise cannot_read(path, exc) from None
         return cls.parse(text, path)
 
     @classmethod

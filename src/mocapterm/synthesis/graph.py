@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.motion import Motion
-from ..errors import FormatError
+from ..errors import FormatError, cannot_read
 from .contacts import foot_joints
 from .features import window_frames
 from .pairing import SynthesisError, clip_label, prepare_pair
@@ -131,7 +131,7 @@ class MotionGraph:
         except RecursionError:
             raise FormatError(path, "JSON nested too deeply") from None
         except OSError as exc:
-            raise FormatError(path, f"cannot read: {exc.strerror or exc}") from None
+            raise cannot_read(path, exc) from None
         try:
             return _parse_graph(data, path.parent)
         except KeyError as exc:
