@@ -53,9 +53,12 @@ def test_compress_keeps_the_folders_and_never_writes_two_files_to_one(corpus, tm
     assert r.exit_code == 0, r.output
     assert sorted(p.relative_to(out).as_posix() for p in out.rglob("*.mcz")) == ["a/x.mcz", "b/x.mcz"]
     (src / "a" / "x.bvh").write_bytes((corpus / "bvh" / "rest.bvh").read_bytes())
-    r = run("compress", src, "-o", tmp_path, "--codec", "lossless")
-    assert r.exit_code == 1 and "would both be written to" in r.output and r.output.count("\n") == 1
-    assert not (tmp_path / "a").exists()
+    again = tmp_path / "again"
+    r = run("compress", src, "-o", again, "--codec", "lossless")
+    assert r.exit_code == 1, r.output               # the two a/x files fail, b/x goes on
+    errors = [line for line in r.stderr.splitlines() if line.startswith("error: ")]
+    assert len(errors) == 2 and all("would both be written to" in line for line in errors), r.stderr
+    assert sorted(p.relative_to(again).as_posix() for p in again.rglob("*.mcz")) == ["b/x.mcz"]
 
 
 def test_walking_a_directory_leaves_marker_files_out(corpus, tmp_path):

@@ -255,6 +255,75 @@ def test_an_asf_beside_its_takes_is_not_a_take(tmp_path, corpus):
     assert r.returncode == 0, r.stderr
     assert [p.name for p in (tmp_path / "out").glob("*.mcz")] == ["zombie.mcz"]
     assert "1 done, 0 failed, 0 skipped" in r.stderr
+    named = mocapterm("compress", src / "zombie.asf", src / "zombie.amc", "-o", tmp_path / "named",
+                      "--codec", "lossless")                  # named, not walked: the same
+    assert named.returncode == 0 and "1 done, 0 failed, 0 skipped" in named.stderr, named.stderr
+    assert [p.name for p in (tmp_path / "named").glob("*.mcz")] == ["zombie.mcz"]
+
+
+def clash_folder(tmp_path, corpus, *names: str) -> Path:
+    """A folder of corpus clips copied under ``names`` (the corpus file of each's extension),
+    with a good ``b.bvh`` beside them."""
+    src = tmp_path / "takes"
+    src.mkdir()
+    clips = {".bvh": corpus / "bvh" / "rest.bvh", ".sjson": corpus / "acl" / "81_16.acl.sjson",
+             ".trc": corpus / "trc" / "Knee.trc"}
+    for name in (*names, "b.bvh"):
+        shutil.copyfile(clips[Path(name).suffix], src / name)
+    return src
+
+
+def test_files_sharing_an_output_fail_and_the_others_go_on(tmp_path, corpus):
+    src = clash_folder(tmp_path, corpus, "a.bvh", "a.acl.sjson")
+    out = tmp_path / "out"
+    r = mocapterm("compress", src, "-o", out, "--codec", "lossless")
+    assert r.returncode == 1, r.stderr
+    assert sorted(p.name for p in out.glob("*.mcz")) == ["b.mcz"]       # neither wrote a.mcz
+    errors = [line for line in r.stderr.splitlines() if line.startswith("error: ")]
+    assert sorted(errors) == [
+        f"error: {src / 'a.acl.sjson'} and {src / 'a.bvh'} would both be written to "
+        f"{out / 'a.mcz'}; rename one or move it to another folder",
+        f"error: {src / 'a.bvh'} and {src / 'a.acl.sjson'} would both be written to "
+        f"{out / 'a.mcz'}; rename one or move it to another folder"], r.stderr
+    assert "1 done, 2 failed, 0 skipped" in r.stderr
+    (src / "a.acl.sjson").unlink()                   # the clash resolved: the ledger goes on
+    again = mocapterm("compress", src, "-o", out, "--codec", "lossless", "--json")
+    statuses = {Path(x["path"]).name: x["status"] for x in map(json.loads, again.stdout.splitlines())}
+    assert again.returncode == 0 and statuses == {"a.bvh": "done", "b.bvh": "skipped"}, again.stderr
+
+
+def test_convert_fails_a_marker_file_and_a_take_sharing_an_output(tmp_path, corpus):
+    src = clash_folder(tmp_path, corpus, "a.bvh", "a.trc")
+    out = tmp_path / "out"
+    r = mocapterm("convert", src, "-o", out, "--to", "trc", "--json")
+    assert r.returncode == 1, r.stderr
+    lines = [json.loads(line) for line in r.stdout.splitlines()]
+    assert sorted((Path(x["path"]).name, x["status"]) for x in lines) == [
+        ("a.bvh", "failed"), ("a.trc", "failed"), ("b.bvh", "done")]
+    assert all("a.bvh" in x["error"] and "a.trc" in x["error"] for x in lines if x["status"] == "failed")
+    assert sorted(p.name for p in out.glob("*.trc")) == ["b.trc"]
+    assert "1 done, 2 failed, 0 skipped" in r.stderr
+
+
+def test_three_files_sharing_an_output_each_name_the_other_two():
+    from mocapterm.services.files import split_clashes
+    out = Path("out/a.mcz")
+    files = [Path("in/a.bvh"), Path("in/a.acl.sjson"), Path("in/a.ase"), Path("in/b.bvh")]
+    targets, clashes = split_clashes({f: out if f.name.startswith("a") else Path("out/b.mcz")
+                                      for f in files})
+    assert list(targets) == files and list(clashes) == files[:3]
+    assert clashes[files[1]] == ("in/a.acl.sjson, in/a.bvh and in/a.ase would all be written to "
+                                 "out/a.mcz; rename all but one or move them to other folders")
+
+
+def test_a_skeleton_named_with_its_take_is_left_out_not_a_clash():
+    from mocapterm.services.files import split_clashes
+    asf, amc, bvh = Path("in/walk.asf"), Path("in/walk.amc"), Path("in/walk.bvh")
+    out = Path("out/walk.mcz")
+    assert split_clashes({asf: out, amc: out}) == ({amc: out}, {})
+    targets, clashes = split_clashes({asf: out, amc: out, bvh: out})     # the take still clashes
+    assert list(targets) == [amc, bvh] and list(clashes) == [amc, bvh]
+    assert split_clashes({asf: out}) == ({asf: out}, {})                # alone it is a clip
 
 
 def test_two_scans_of_one_catalogue_at_once_both_finish(tmp_path, corpus):

@@ -25,7 +25,7 @@ def clip_files(paths: Iterable, kinds: tuple[str, ...] = ("skeleton", "markers")
     from ..io import _suffixes, formats, iter_motion_files
     readers = [f for f in formats() if f.can_read]
     wanted = {e for f in readers if f.kind in kinds for e in f.extensions}
-    companions = {e: getattr(f, "companion_of", ()) for f in readers for e in f.extensions}
+    companions = companion_extensions()
     out = []
     for p in map(Path, paths):
         if not p.is_dir():
@@ -34,6 +34,13 @@ def clip_files(paths: Iterable, kinds: tuple[str, ...] = ("skeleton", "markers")
         walked = [f for f in iter_motion_files([p]) if any(s in wanted for s in _suffixes(f))]
         out += [f for f in walked if not _is_companion(f, companions)]
     return out
+
+
+def companion_extensions() -> dict[str, tuple[str, ...]]:
+    """Each extension a reading format claims, and the extensions of the files a file of
+    that format describes (``companion_of``: ".asf" -> (".amc",)); most have none."""
+    from ..io import formats
+    return {e: getattr(f, "companion_of", ()) for f in formats() if f.can_read for e in f.extensions}
 
 
 def _is_companion(path: Path, companions: dict) -> bool:
@@ -168,8 +175,9 @@ def convert(ctx, request: ConvertRequest, *, fail_fast: bool = False) -> Batch:
 @dataclass
 class OutputPlan:
     """Where each file of a writing batch goes (``output`` itself for one file, else a file
-    named like the input with extension ``ext`` in the output folder), and which outputs
-    are already up to date (its ledger)."""
+    named like the input with extension ``ext`` in the output folder), which outputs are
+    already up to date (its ledger), and which files fail before any work because another
+    file would be written to their output (``clashes``)."""
 
     inputs: tuple
     files: list[Path]
@@ -181,8 +189,10 @@ class OutputPlan:
     def __post_init__(self):
         if not self.files:
             raise UsageError("no motion files found in the inputs")
+        self.clashes: dict[Path, str] = {}      # file -> why it fails: its output is shared
         if is_batch(self.inputs, self.files, self.output):
-            self.targets = batch_targets(self.inputs, self.files, self.output, self.ext)
+            targets = batch_targets(self.inputs, self.files, self.output, self.ext)
+            self.targets, self.clashes = split_clashes(targets)
             self.ledger = Ledger.open(prepare_batch_folder(self.output))
         else:
             self.targets, self.ledger = {self.files[0]: self.output}, None
@@ -190,11 +200,7 @@ class OutputPlan:
     def run(self, ctx, task_fn, extra: tuple, describe, fail_fast: bool) -> Batch:
         """The batch of ``task_fn(source, target, *extra, make_folder)`` over the files;
         ``describe(data)`` is the line of a file done."""
-        jobs = []
-        for f, target in self.targets.items():
-            known = _skip_if_current(self.ledger, f, target, self.settings, self.force)
-            args = (task_path(ctx, f), task_path(ctx, target), *extra, self.ledger is not None)
-            jobs.append(FileJob(os.fspath(f), Task(os.fspath(f), task_fn, args), known, _size(f)))
+        jobs = [self._job(ctx, f, target, task_fn, extra) for f, target in self.targets.items()]
         by_name = {os.fspath(f): t for f, t in self.targets.items()}
 
         def finish(job: FileJob, outcome) -> FileResult:
@@ -208,25 +214,61 @@ class OutputPlan:
 
         return run_jobs(ctx, jobs, finish, fail_fast=fail_fast, single=self.ledger is None)
 
+    def _job(self, ctx, source: Path, target: Path, task_fn, extra: tuple) -> FileJob:
+        name, size = os.fspath(source), _size(source)
+        if source in self.clashes:      # no task: neither file of a clash writes the output
+            return FileJob(name, known=FileResult(name, FAILED, self.clashes[source], size=size),
+                           size=size)
+        known = _skip_if_current(self.ledger, source, target, self.settings, self.force)
+        args = (task_path(ctx, source), task_path(ctx, target), *extra, self.ledger is not None)
+        return FileJob(name, Task(name, task_fn, args), known, size)
+
 
 def is_batch(inputs, files, output: Path) -> bool:
     return output.is_dir() or len(files) > 1 or any(Path(p).is_dir() for p in inputs)
 
 
 def batch_targets(inputs, files, output: Path, ext: str) -> dict[Path, Path]:
-    """Each file's output in ``output``, in the folders it had under a directory named; two
-    files that would share one output are refused before anything is written."""
+    """Each file's output in ``output``, in the folders it had under a directory named
+    (two files may get the same one: ``split_clashes``)."""
     dirs = [Path(p) for p in inputs if Path(p).is_dir()]
-    out, seen = {}, {}
+    out = {}
     for f in files:
         base = next((d for d in dirs if f.is_relative_to(d)), None)
         folder = f.parent.relative_to(base) if base is not None else Path()
-        target = output / folder / (f.name.split(".")[0] + ext)
-        if target in seen:
-            raise UsageError(f"{seen[target]} and {f} would both be written to {target}; "
-                             "give them apart")
-        out[f], seen[target] = target, f
+        out[f] = output / folder / (f.name.split(".")[0] + ext)
     return out
+
+
+def split_clashes(targets: dict[Path, Path]) -> tuple[dict[Path, Path], dict[Path, str]]:
+    """``targets`` less the files that only describe a take with the same output (an ASF
+    skeleton named with its AMC take: the take reads it), and the one-line error of each
+    file whose output another file would also be written to: those files fail, the
+    others go on."""
+    by_target: dict[Path, list[Path]] = {}
+    for f, target in targets.items():
+        by_target.setdefault(target, []).append(f)
+    companions = companion_extensions()
+    left_out, clashes = set(), {}
+    for target, group in by_target.items():
+        takes = {f.suffix.lower() for f in group}
+        described = {f for f in group if takes & set(companions.get(f.suffix.lower(), ()))}
+        left_out |= described
+        sharing = [f for f in group if f not in described]
+        if len(sharing) > 1:
+            clashes |= {f: clash_message(f, sharing, target) for f in sharing}
+    return {f: t for f, t in targets.items() if f not in left_out}, clashes
+
+
+def clash_message(source: Path, sharing: list[Path], target: Path) -> str:
+    """Why ``source`` fails, naming it first (its failure line names it once): "a.trc and
+    a.bvh would both be written to out/a.mcz; ..."."""
+    others = [os.fspath(f) for f in sharing if f != source]
+    if len(others) == 1:
+        return (f"{source} and {others[0]} would both be written to {target}; "
+                "rename one or move it to another folder")
+    return (f"{source}, {', '.join(others[:-1])} and {others[-1]} would all be written to "
+            f"{target}; rename all but one or move them to other folders")
 
 
 def _skip_if_current(ledger: Ledger | None, source: Path, target: Path, settings: dict,
