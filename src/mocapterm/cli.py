@@ -19,7 +19,7 @@ from . import __version__
 from .cli_batch import INPUTS, batch_options, show_batch
 from .cli_read_options import read_option_flags
 from .errors import MocaptermError, MocaptermWarning, UsageError
-from .text import printable
+from .text import printable, strip_path
 
 DEFAULT_COMMANDS = ("open", "info")   # `mocapterm PATH` runs the first that is installed
 
@@ -266,7 +266,7 @@ def validate(paths, as_json, format_name, read_options, ctx, fail_fast):
             if entry["error"]:
                 click.echo(printable(entry["error"]))
             for w in entry["warnings"]:
-                click.echo(f"{printable(r.path)}: warning: {printable(_strip_path(w, r.path))}")
+                click.echo(f"{printable(r.path)}: warning: {printable(strip_path(w, r.path))}")
     bad = batch.summary.failed
     if as_json:
         click.echo(json.dumps(results, indent=2))
@@ -274,11 +274,6 @@ def validate(paths, as_json, format_name, read_options, ctx, fail_fast):
         click.echo(f"{len(results)} file{'' if len(results) == 1 else 's'}, {bad} bad", err=True)
     if bad:
         sys.exit(1)
-
-
-def _strip_path(message: str, path) -> str:
-    prefix = f"{path}: "
-    return message[len(prefix):] if message.startswith(prefix) else message
 
 
 @cli.group(invoke_without_command=True)

@@ -31,6 +31,13 @@ def printable(text: str | os.PathLike | bytes) -> str:
     return "".join(_escape(ch) for ch in text)
 
 
+def strip_path(message: str, path) -> str:
+    """``message`` without a leading ``"PATH: "`` where the file is named already (a
+    warning under its file, a catalogue row)."""
+    prefix = f"{os.fspath(path)}: "
+    return message[len(prefix):] if message.startswith(prefix) else message
+
+
 def _escape(ch: str) -> str:
     if ch.isprintable() or ch == " ":
         return ch

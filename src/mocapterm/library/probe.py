@@ -14,6 +14,7 @@ import os
 import warnings
 
 from ..errors import FormatError, MocaptermError, MocaptermWarning, os_reason
+from ..text import strip_path
 
 HASH_NAME = "sha256"
 
@@ -31,11 +32,6 @@ def describe_error(exc: MocaptermError, path) -> str:
             f"byte {exc.offset}: " if exc.offset is not None else "")
         return where + exc.message
     return strip_path(str(exc), path)
-
-
-def strip_path(message: str, path) -> str:
-    prefix = f"{os.fspath(path)}: "
-    return message[len(prefix):] if message.startswith(prefix) else message
 
 
 def probe(path: str, rel: str, *, validate: bool = False, known_hash: str | None = None,
