@@ -16,10 +16,10 @@ from pathlib import Path
 import click
 
 from . import __version__
-from .cli_batch import batch_options, show_batch
+from .cli_batch import INPUTS, batch_options, show_batch
 from .cli_read_options import read_option_flags
 from .errors import MocaptermError, MocaptermWarning, UsageError
-from .text import printable
+from .text import printable, strip_path
 
 DEFAULT_COMMANDS = ("open", "info")   # `mocapterm PATH` runs the first that is installed
 
@@ -151,7 +151,7 @@ def _expand(paths) -> list[Path]:
 
 
 @cli.command()
-@click.argument("paths", nargs=-1, required=True, type=click.Path(exists=True, path_type=Path))
+@click.argument("paths", nargs=-1, required=True, type=INPUTS)
 @click.option("--json", "as_json", is_flag=True, help="Print a JSON array, one object a file.")
 @click.option("--format", "format_name", help="Read as this format instead of detecting it (NAME or PLUGIN:NAME).")
 @click.option("--units", help="Override the length unit (m, cm, mm, in, ft, cmu).")
@@ -193,7 +193,7 @@ def _print_info(paths, results):
 
 
 @cli.command()
-@click.argument("paths", nargs=-1, required=True, type=click.Path(path_type=Path))
+@click.argument("paths", nargs=-1, required=True, type=click.Path(readable=False, path_type=Path))
 @click.option("-o", "--output", type=click.Path(path_type=Path),
               help="The output file, or for several inputs or a folder the output folder "
                    "(made if missing; the inputs' folders are kept under it).")
@@ -243,7 +243,7 @@ def _converted(result) -> str:
 
 
 @cli.command()
-@click.argument("paths", nargs=-1, required=True, type=click.Path(exists=True, path_type=Path))
+@click.argument("paths", nargs=-1, required=True, type=INPUTS)
 @click.option("--json", "as_json", is_flag=True, help="Print a JSON array of results.")
 @click.option("--format", "format_name", help="Read as this format instead of detecting it (NAME or PLUGIN:NAME).")
 @read_option_flags
@@ -266,7 +266,7 @@ def validate(paths, as_json, format_name, read_options, ctx, fail_fast):
             if entry["error"]:
                 click.echo(printable(entry["error"]))
             for w in entry["warnings"]:
-                click.echo(f"{printable(r.path)}: warning: {printable(_strip_path(w, r.path))}")
+                click.echo(f"{printable(r.path)}: warning: {printable(strip_path(w, r.path))}")
     bad = batch.summary.failed
     if as_json:
         click.echo(json.dumps(results, indent=2))
@@ -274,11 +274,6 @@ def validate(paths, as_json, format_name, read_options, ctx, fail_fast):
         click.echo(f"{len(results)} file{'' if len(results) == 1 else 's'}, {bad} bad", err=True)
     if bad:
         sys.exit(1)
-
-
-def _strip_path(message: str, path) -> str:
-    prefix = f"{path}: "
-    return message[len(prefix):] if message.startswith(prefix) else message
 
 
 @cli.group(invoke_without_command=True)

@@ -13,7 +13,8 @@ import math
 import os
 import warnings
 
-from ..errors import FormatError, MocaptermError, MocaptermWarning
+from ..errors import FormatError, MocaptermError, MocaptermWarning, os_reason
+from ..text import strip_path
 
 HASH_NAME = "sha256"
 
@@ -31,11 +32,6 @@ def describe_error(exc: MocaptermError, path) -> str:
             f"byte {exc.offset}: " if exc.offset is not None else "")
         return where + exc.message
     return strip_path(str(exc), path)
-
-
-def strip_path(message: str, path) -> str:
-    prefix = f"{os.fspath(path)}: "
-    return message[len(prefix):] if message.startswith(prefix) else message
 
 
 def probe(path: str, rel: str, *, validate: bool = False, known_hash: str | None = None,
@@ -58,7 +54,7 @@ def probe(path: str, rel: str, *, validate: bool = False, known_hash: str | None
     try:
         row["hash"] = file_hash(path)
     except OSError as exc:
-        row["error"] = f"cannot read: {exc.strerror or exc}"
+        row["error"] = f"cannot read: {os_reason(exc)}"
         return row
     if known_hash is not None and row["hash"] == known_hash:
         row["unchanged"] = True
