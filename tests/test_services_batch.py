@@ -305,6 +305,16 @@ def test_convert_fails_a_marker_file_and_a_take_sharing_an_output(tmp_path, corp
     assert "1 done, 2 failed, 0 skipped" in r.stderr
 
 
+def test_a_file_named_twice_is_one_file_not_a_clash(tmp_path, corpus):
+    src = clash_folder(tmp_path, corpus, "a.bvh")
+    out = tmp_path / "out"
+    r = mocapterm("compress", "a.bvh", "./a.bvh", src / "a.bvh", src, "-o", out,
+                  "--codec", "lossless", cwd=src)
+    assert r.returncode == 0, r.stderr
+    assert "2 done, 0 failed, 0 skipped" in r.stderr
+    assert sorted(p.name for p in out.glob("*.mcz")) == ["a.mcz", "b.mcz"]
+
+
 def test_three_files_sharing_an_output_each_name_the_other_two():
     from mocapterm.services.files import split_clashes
     out = Path("out/a.mcz")

@@ -21,7 +21,8 @@ from .ledger import Ledger, source_stamp
 
 
 def clip_files(paths: Iterable, kinds: tuple[str, ...] = ("skeleton", "markers")) -> list[Path]:
-    """The files named, and under directories the clips of ``kinds`` (companions left out)."""
+    """The files named, and under directories the clips of ``kinds`` (companions left out),
+    each once: a file named twice, or named and under a folder named, is one file."""
     from ..io import _suffixes, formats, iter_motion_files
     readers = [f for f in formats() if f.can_read]
     wanted = {e for f in readers if f.kind in kinds for e in f.extensions}
@@ -33,6 +34,18 @@ def clip_files(paths: Iterable, kinds: tuple[str, ...] = ("skeleton", "markers")
             continue
         walked = [f for f in iter_motion_files([p]) if any(s in wanted for s in _suffixes(f))]
         out += [f for f in walked if not _is_companion(f, companions)]
+    return _once(out)
+
+
+def _once(files: list[Path]) -> list[Path]:
+    """``files`` without the later namings of one path ("a.bvh", "./a.bvh", its absolute
+    path); hard links stay apart, since they are files of their own to the archive."""
+    seen, out = set(), []
+    for f in files:
+        key = os.path.abspath(f)
+        if key not in seen:
+            seen.add(key)
+            out.append(f)
     return out
 
 
