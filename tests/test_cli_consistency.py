@@ -224,7 +224,10 @@ def test_info_and_errors_escape_names(evil):
 
 def test_search_escapes_names(evil, tmp_path):
     catalog = tmp_path / "c.sqlite"
-    assert run("scan", evil, "--catalog", catalog).exit_code == 0
+    proc = piped("scan", evil, "--catalog", catalog)       # the bad file: recorded, exit 1
+    _clean(proc.stderr)
+    assert proc.returncode == 1, proc.stderr
+    assert "evil\\x1b[31mred\\nsplit.bvh: new: bvh" in proc.stderr
     proc = piped("search", "--catalog", catalog)
     _clean(proc.stdout)
     rows = [line for line in proc.stdout.splitlines() if "evil" in line or "split.bvh" in line]

@@ -143,6 +143,26 @@ def test_interrupted_scan_keeps_its_work_and_resumes(tmp_path, corpus_bvh, monke
         assert cat.count() == total
 
 
+def test_a_scan_from_a_thread_on_workers_stops_when_cancelled(tmp_path, corpus_bvh, monkeypatch):
+    """As the TUI runs it: from a worker thread, on worker processes; setting ``cancel``
+    stops it after the batches in flight, keeps what it committed, and the next scan reads
+    only the rest."""
+    monkeypatch.setattr(scan_module, "BATCH", 2)
+    root = _archive(tmp_path, corpus_bvh, copies=2)
+    total = 2 * len(corpus_bvh)
+    cancel, reports = threading.Event(), []
+    stop_after_two = lambda done, n: done >= 4 and cancel.set()  # noqa: E731
+    thread = threading.Thread(target=lambda: reports.append(
+        scan(root, workers=2, cancel=cancel, progress=stop_after_two)))
+    thread.start()
+    thread.join(120)
+    assert not thread.is_alive() and cancel.is_set()
+    [first] = reports
+    assert first.interrupted and 4 <= first.new < total
+    second = scan(root, workers=1)
+    assert (second.new, second.unchanged, second.interrupted) == (total - first.new, first.new, False)
+
+
 def test_parallel_workers_give_the_serial_rows(tmp_path, corpus_bvh, monkeypatch):
     monkeypatch.setattr(scan_module, "BATCH", 5)
     root = _archive(tmp_path, corpus_bvh[:8], copies=2)

@@ -43,7 +43,10 @@ def test_a_plugin_that_prints_while_it_loads_leaves_json_output_clean(tmp_path, 
     for name, args in runs.items():
         proc = run_cli(*args, pythonpath=[site])
         assert proc.returncode == 0, (name, proc.stderr)
-        json.loads(proc.stdout)          # nothing but the JSON
+        if name == "scan":               # JSON lines: one object a file, then the report
+            assert [json.loads(line) for line in proc.stdout.splitlines()][-1]["summary"]
+        else:
+            json.loads(proc.stdout)      # nothing but the JSON
         assert "chatty plugin: imported" in proc.stderr, name
         assert "chatty plugin" not in proc.stdout, name
 

@@ -75,9 +75,12 @@ def test_compress_goes_past_every_bad_file_and_names_each_once(mixed_archive, tm
 def test_scan_catalogues_every_file_and_lists_the_bad_ones(mixed_archive):
     root, n_good, bad = mixed_archive
     r = mocapterm("scan", root, "--json", "--timeout", "20", timeout=600)
-    report = json.loads(r.stdout)
-    assert report["found"] == n_good + len(bad) + 1, r.stderr
+    assert r.returncode == 1, r.stderr
+    *files, report = [json.loads(line) for line in r.stdout.splitlines()]   # then the report
+    assert report["summary"] and report["found"] == len(files) == n_good + len(bad) + 1, r.stderr
     assert set(bad) <= set(report["error_paths"]) <= set(bad) | {"deep.bvh"}
+    failed = sorted(Path(f["path"]).name for f in files if f["status"] == "failed")
+    assert failed == sorted(report["error_paths"])                  # each bad file once
     from mocapterm.library import Catalog
     with Catalog(root / ".mocapterm" / "catalog.sqlite") as cat:
         odd = cat.get(ODD_NAME)
@@ -85,7 +88,8 @@ def test_scan_catalogues_every_file_and_lists_the_bad_ones(mixed_archive):
         assert odd.name == "caf\\xe9_take"              # shown escaped
         assert ODD_NAME in {c.path for c in cat.search("")}
     again = mocapterm("scan", root, "--json")
-    assert json.loads(again.stdout)["unchanged"] == n_good + len(bad) + 1, again.stderr
+    assert again.returncode == 0, again.stderr
+    assert json.loads(again.stdout.splitlines()[-1])["unchanged"] == n_good + len(bad) + 1
 
 
 def test_a_killed_compress_resumes_without_rewriting_finished_outputs(tmp_path, corpus):

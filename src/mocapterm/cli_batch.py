@@ -7,9 +7,10 @@ SECONDS`` and ``--memory-limit SIZE`` per file, ``--fail-fast``.
 
 Display (``show_batch``): on a terminal a rich progress bar on stderr (files, bytes, rate,
 time left) with one line per failed file printed above it; on a pipe, one plain line per
-file on stderr; with ``--json``, one JSON object per file on stdout as each completes.
-At the end one summary line (N done, M failed, K skipped), each failed file on its own
-line, and the exit status 1 if any failed.
+file on stderr (a command may leave its skipped files out: scan's unchanged ones); with
+``--json``, one JSON object per file on stdout as each completes. At the end one summary
+line (N done, M failed, K skipped), each failed file on its own line, and the exit status
+1 if any failed (130 after ctrl+c, 143 after SIGTERM).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from __future__ import annotations
 import functools
 import json
 import sys
+import time
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
@@ -64,30 +66,41 @@ _OPTIONS = (
 
 
 def show_batch(batch: Batch, *, as_json: bool = False, label: str = "working",
-               line: Callable[[FileResult], str] | None = None) -> None:
+               line: Callable[[FileResult], str | None] | None = None,
+               end: Callable[[], None] | None = None) -> None:
     """Run ``batch`` showing its progress (see the module docstring), print its summary and
-    exit 1 if a file failed (130 if interrupted). A single file named as such (not a
-    batch: ``batch.single``) gets its one line, or its error alone, and no summary."""
+    exit 1 if a file failed (130 if interrupted, 143 if terminated). A single file named
+    as such (not a batch: ``batch.single``) gets its one line, or its error alone, and no
+    summary.
+
+    ``line(result)`` is a file's plain line on a pipe; None leaves the file out there (it
+    is still counted, and still gets its JSON object). ``end()`` prints what the command
+    adds after the summary line (interrupted or not), before the exit status."""
     line = line or _default_line
     if batch.single:
         return _show_one(batch, as_json, line)
     tty = sys.stderr.isatty() and not as_json
     with _Progress(label, batch, enabled=tty) as progress:
+        results = iter(batch)
         try:
-            for result in batch:
+            for result in results:
                 progress.advance(result)
                 if as_json:
                     click.echo(json.dumps(result.to_json(), ensure_ascii=True))
                 elif result.failed:
                     progress.echo(f"error: {printable(failure_line(result))}")
-                elif not tty:
-                    progress.echo(printable(line(result)))
-        except KeyboardInterrupt:
+                elif not tty and (text := line(result)) is not None:
+                    progress.echo(printable(text))
+        except KeyboardInterrupt as exc:    # ctrl+c, or SIGTERM (signals.Terminated)
+            from . import signals
             batch.cancel.set()
-            progress.echo("error: interrupted; run the same command again to go on")
-            _summarize(batch, as_json)
-            sys.exit(130)
-    _summarize(batch, as_json)
+            results.close()         # the workers stopped, the operation's records finished
+            progress.echo(f"error: {signals.describe(exc)}; run the same command again to go on")
+            _summarize(batch, as_json, end)
+            sys.exit(signals.exit_status(exc))
+        finally:
+            results.close()         # on any error too (a locked catalogue, a closed pipe)
+    _summarize(batch, as_json, end)
     if batch.summary.failed:
         sys.exit(1)
 
@@ -115,21 +128,26 @@ def _default_line(result: FileResult) -> str:
     return f"{result.path}{target}: {result.status}" + (f" ({result.message})" if result.message else "")
 
 
-def _summarize(batch: Batch, as_json: bool) -> None:
+def _summarize(batch: Batch, as_json: bool, end: Callable[[], None] | None) -> None:
     summary = batch.summary
     click.echo(f"{summary.line()} ({summary.elapsed_s:.1f} s)", err=True)
     if not as_json and sys.stderr.isatty() and summary.failures:
         click.echo("failed:", err=True)
         for failure in summary.failures:
             click.echo(f"  {printable(failure_line(failure))}", err=True)
+    if end is not None:
+        end()
 
 
 class _Progress:
     """A rich progress bar on stderr (terminal only), with lines printed above it."""
 
+    UPDATE_S = 0.05     # the bar redraws 10 times a second: more updates are only cost
+
     def __init__(self, label: str, batch: Batch, enabled: bool):
         self.label, self.batch, self.enabled = label, batch, enabled
         self.bar = self.files = None
+        self.unshown, self.shown_at = 0, 0.0       # bytes not yet on the bar, and when it was
 
     def __enter__(self):
         if self.enabled:
@@ -145,10 +163,18 @@ class _Progress:
         return self
 
     def advance(self, result: FileResult) -> None:
-        if self.bar is not None:
-            summary = self.batch.summary
-            self.bar.update(self.files, advance=result.size,
-                            description=f"{self.label} {summary.counted}/{summary.total}")
+        """Count a file on the bar, updated at most every UPDATE_S (a rescan skips 10^5
+        files in a fraction of a second; updating the bar for each would take longer)."""
+        if self.bar is None:
+            return
+        self.unshown += result.size
+        now = time.monotonic()
+        if now - self.shown_at < self.UPDATE_S:
+            return
+        summary = self.batch.summary
+        self.bar.update(self.files, advance=self.unshown,
+                        description=f"{self.label} {summary.counted}/{summary.total}")
+        self.unshown, self.shown_at = 0, now
 
     def echo(self, text: str) -> None:
         if self.bar is not None:

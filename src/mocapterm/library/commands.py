@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import json
 import shlex
-import sys
 from pathlib import Path
 
 import click
 
-from ..cli_batch import batch_options
+from ..cli_batch import batch_options, show_batch
 from ..plugins import hookimpl
+from ..text import printable
 
 _CATALOG_OPTION = click.option(
     "--catalog", type=click.Path(dir_okay=False, path_type=Path),
@@ -26,57 +26,42 @@ _CATALOG_OPTION = click.option(
 @click.option("--validate", is_flag=True, help="Read every new or changed file in full and record what a full read rejects.")
 @click.option("--full", is_flag=True, help="Read every file again, changed or not.")
 @click.option("--all-files", is_flag=True, help="Sniff files whatever their extension.")
-@click.option("--json", "as_json", is_flag=True, help="Print the scan report as JSON.")
+@click.option("--json", "as_json", is_flag=True,
+              help="One JSON object a file as each is recorded, then the scan's report.")
 @batch_options
 def scan(directory, catalog, legacy_workers, validate, full, all_files, as_json, ctx, fail_fast):
     """Catalogue the motion files under DIRECTORY (incremental: only new or changed files
     are read; an interrupted scan resumes where it stopped). A file that cannot be read is
-    catalogued with its error (`search has:error` lists them) and the scan goes on."""
-    from .scanner import scan as run_scan
+    catalogued with its error (`search has:error` lists them), the scan goes on, and the
+    exit status is 1.
+
+    Piped, each file read gets a line (unchanged files are only counted); at the end the
+    summary line and the report (new, changed, touched, unchanged, deleted, errors)."""
+    from .scanner import scan_batch
     if legacy_workers:
         ctx = ctx.with_runner(jobs=legacy_workers)
-    with _progress("scanning", enabled=not as_json) as progress:
-        report = run_scan(directory, catalog, ctx=ctx, validate=validate, full=full,
-                          all_files=all_files, progress=progress)
+    batch = scan_batch(directory, catalog, ctx=ctx, validate=validate, full=full,
+                       all_files=all_files, fail_fast=fail_fast)
+    show_batch(batch, as_json=as_json, label="scanning", line=_scanned,
+               end=lambda: _print_report(batch.report, as_json))
+
+
+def _scanned(result) -> str | None:
+    """A file's line on a pipe: the files read or failed; the skipped (unchanged, touched)
+    ones only counted, else a rescan of a large archive prints a line for every file."""
+    return None if result.status == "skipped" else f"{result.path}: {result.message}"
+
+
+def _print_report(report, as_json: bool) -> None:
+    """The scan's report after the summary line: with --json, the last JSON object."""
     if as_json:
-        click.echo(json.dumps(report.to_json(), indent=2))
-    else:
-        click.echo(f"{report.found} file{'' if report.found == 1 else 's'}: {report.new} new, {report.changed} changed, "
-                   f"{report.touched} touched, {report.unchanged} unchanged, {report.deleted} "
-                   f"deleted; {report.errors} with errors ({report.elapsed_s:.2f} s) -> {report.catalog}",
-                   err=True)
-        if report.errors:
-            click.echo(f"  list them with: mocapterm search --catalog {shlex.quote(str(report.catalog))} has:error", err=True)
-    if report.interrupted:
-        click.echo("interrupted: what was read is kept; run the scan again to resume", err=True)
-        sys.exit(130)
-
-
-class _progress:
-    """A rich progress bar on stderr fed by scan's progress(done, total) callback."""
-
-    def __init__(self, label: str, enabled: bool = True):
-        self.label, self.enabled = label, enabled
-        self.bar = self.task = None
-
-    def __enter__(self):
-        if not self.enabled or not sys.stderr.isatty():
-            return None
-        from rich.console import Console
-        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
-        self.bar = Progress("[progress.description]{task.description}", BarColumn(),
-                            MofNCompleteColumn(), TimeRemainingColumn(),
-                            console=Console(stderr=True), transient=True)
-        self.bar.start()
-        self.task = self.bar.add_task(self.label, total=None)
-        return self.update
-
-    def update(self, done: int, total: int):
-        self.bar.update(self.task, completed=done, total=total)
-
-    def __exit__(self, *exc):
-        if self.bar is not None:
-            self.bar.stop()
+        click.echo(json.dumps({"summary": True, **report.to_json()}, ensure_ascii=True))
+        return
+    click.echo(f"{report.found} file{'' if report.found == 1 else 's'}: {report.new} new, {report.changed} changed, "
+               f"{report.touched} touched, {report.unchanged} unchanged, {report.deleted} "
+               f"deleted; {report.errors} with errors -> {printable(report.catalog)}", err=True)
+    if report.errors:
+        click.echo(f"  list them with: mocapterm search --catalog {shlex.quote(str(report.catalog))} has:error", err=True)
 
 
 class _QueryCommand(click.Command):
@@ -199,7 +184,6 @@ def tag(paths, add, remove, catalog, as_json):
     if as_json:
         click.echo(json.dumps(result, indent=2))
         return
-    from ..text import printable
     for rel, tags in result.items():
         click.echo(printable(f"{rel}: {' '.join(tags)}"))
 

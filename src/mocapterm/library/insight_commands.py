@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import sys
+from contextlib import contextmanager
 from pathlib import Path
 
 import click
@@ -39,9 +40,23 @@ def _frames(text: str | None) -> tuple[int, int | None] | None:
     return frames
 
 
+@contextmanager
+def _progress(label: str, enabled: bool = True):
+    """A rich progress bar on stderr when it is a terminal: yields ``update(done, total)``,
+    or None (no bar) when disabled or piped."""
+    if not enabled or not sys.stderr.isatty():
+        yield None
+        return
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
+    with Progress("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
+                  TimeRemainingColumn(), console=Console(stderr=True), transient=True) as bar:
+        task = bar.add_task(label, total=None)
+        yield lambda done, total: bar.update(task, completed=done, total=total)
+
+
 def _fill(cat, quiet: bool) -> None:
     """Descriptors and QA for catalogued clips that lack them (read in full here, once)."""
-    from .commands import _progress
     from .insight import fill_missing
     with _progress("reading clips for descriptors and QA", enabled=not quiet) as progress:
         n = fill_missing(cat, progress)
@@ -116,7 +131,6 @@ def duplicates(catalog, archive, as_json):
     frame rate, on another skeleton or decoded from an .mcz. Different takes of one move
     are not duplicates. See docs/qa.md for the score and the threshold."""
     from .catalog import open_catalog
-    from .commands import _progress
     from .similar import Index, duplicate_pairs, groups
     with open_catalog(catalog, archive) as cat:
         _fill(cat, as_json)

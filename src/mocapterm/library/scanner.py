@@ -8,18 +8,27 @@ interrupted scan keeps what it did and the next scan resumes with the rest. A ba
 fails as a whole (past the time or memory limit, or its worker lost) is probed again file
 by file, so only the file at fault is recorded with that error. Files gone from the disk
 are marked deleted (their tags and notes stay).
+
+A scan is a batch like the other commands' (``services.batch``): ``scan_batch`` gives one
+FileResult per file found, as its batch's rows are committed: done (new or changed, read
+and recorded), failed (recorded with its error, the result's message) or skipped
+(unchanged, only touched, not a motion file, or gone since the walk). ``scan`` runs that
+batch and returns its ScanReport, the counts the TUI and ``scan --json`` show.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 import sqlite3
 import threading
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import UsageError
+from ..services.batch import DONE, FAILED, SKIPPED, Batch, FileResult
 from .catalog import Catalog, default_catalog_path
 from .probe import probe_batch
 
@@ -28,6 +37,12 @@ BATCH = 48              # files a task probes: amortises the round trip to a wor
 
 @dataclass
 class ScanReport:
+    """What a scan did: files found, and of them new, changed (both read and recorded),
+    touched (same content, new mtime), unchanged, and deleted since the last scan; errors
+    (recorded with their error in this scan, listed in ``error_paths``, catalogue keys).
+    ``interrupted``: the scan stopped before every file was looked at (cancelled, ctrl+c
+    or ``fail_fast``); what it recorded is kept and the next scan goes on from there."""
+
     root: str
     catalog: str
     found: int = 0
@@ -100,9 +115,9 @@ def walk(root: str | os.PathLike, all_files: bool = False) -> dict[str, tuple[st
     return found
 
 
-def plan(found: dict, index: dict, full: bool = False) -> tuple[list[_Job], int, list[str]]:
-    """Which files to read: (jobs, unchanged count, paths to mark deleted)."""
-    jobs, unchanged = [], 0
+def plan(found: dict, index: dict, full: bool = False) -> tuple[list[_Job], list[str], list[str]]:
+    """Which files to read: (jobs, the files unchanged, paths to mark deleted)."""
+    jobs, unchanged = [], []
     for rel, (path, size, mtime) in found.items():
         old = index.get(rel)
         if old is None or full:
@@ -110,7 +125,7 @@ def plan(found: dict, index: dict, full: bool = False) -> tuple[list[_Job], int,
             continue
         old_size, old_mtime, old_hash, deleted = old
         if (size, mtime) == (old_size, old_mtime) and not deleted:
-            unchanged += 1
+            unchanged.append(rel)
         elif size == old_size and old_hash:
             jobs.append(_Job(path, rel, old_hash, False))   # maybe only touched: hash decides
         else:
@@ -122,28 +137,64 @@ def plan(found: dict, index: dict, full: bool = False) -> tuple[list[_Job], int,
 def scan(root: str | os.PathLike, catalog: str | os.PathLike | None = None, *,
          ctx=None, workers: int | None = None, validate: bool = False, full: bool = False,
          all_files: bool = False, progress=None, cancel: threading.Event | None = None) -> ScanReport:
-    """Bring the catalogue of ``root`` up to date; see the module docstring.
+    """Bring the catalogue of ``root`` up to date and return what the scan did; see
+    ``scan_batch`` for the arguments. Ctrl+c ends it like ``cancel`` (the report says
+    ``interrupted``). Raises UsageError for a catalogue that cannot be opened or written."""
+    batch = scan_batch(root, catalog, ctx=ctx, workers=workers, validate=validate, full=full,
+                       all_files=all_files, progress=progress, cancel=cancel)
+    try:
+        batch.run()
+    except KeyboardInterrupt:
+        pass        # what was recorded is kept; the report says interrupted
+    return batch.report
 
-    The probes run on ``ctx``'s engine (default: the active application context);
-    ``workers=1`` probes in this process instead, without workers or limits.
-    ``progress(done, total)`` is called as files are read; setting ``cancel`` stops the scan
-    after the batches in flight (everything recorded so far is kept).
-    """
+
+def scan_batch(root: str | os.PathLike, catalog: str | os.PathLike | None = None, *,
+               ctx=None, workers: int | None = None, validate: bool = False, full: bool = False,
+               all_files: bool = False, fail_fast: bool = False, progress=None,
+               cancel: threading.Event | None = None) -> ScanBatch:
+    """The scan of ``root`` as a batch, one result a file found (see the module docstring).
+
+    Made, it has walked the archive and planned the work; iterated, it marks the files
+    gone as deleted, probes, and commits the rows. The probes run on ``ctx``'s engine
+    (default: the active application context); ``workers=1`` probes in this process
+    instead, without workers or limits. ``progress(done, total)`` is called as files are
+    read; setting ``cancel`` (the batch's ``cancel``) stops the scan after the batches in
+    flight; ``fail_fast`` stops it at the first file that fails (recorded with its error;
+    the files probed with it but after it are left for the next scan). Raises UsageError
+    for a catalogue that cannot be opened or written (what was recorded is kept)."""
     from ..services.context import active
     start = time.perf_counter()
+    shown = _shown_prefix(root)
     root = Path(root).resolve()
     cat_path = Path(catalog) if catalog else default_catalog_path(root)
-    report = ScanReport(str(root), str(cat_path))
     ctx = ctx or active()
     if workers is not None and workers > 1:
         ctx = ctx.with_runner(jobs=workers)
-    options = _Options(ctx, workers == 1, validate, full, all_files, progress, cancel)
-    try:
-        _scan_into(cat_path, root, report, options)
-    except sqlite3.OperationalError as exc:     # locked by another writer past the timeout, disk full
-        raise UsageError(f"{cat_path}: {exc}; what was read so far is kept") from None
-    report.elapsed_s = time.perf_counter() - start
-    return report
+    with _catalog_errors(cat_path), Catalog(cat_path, root, create=True) as cat:
+        found = walk(root, all_files)
+        jobs, unchanged, gone = plan(found, cat.stat_index(), full)
+    work = _Plan(root, cat_path, shown, found, jobs, unchanged, gone, start)
+    options = _Options(ctx, workers == 1, validate, all_files, fail_fast, progress)
+    return ScanBatch(work, options, cancel)
+
+
+def _shown_prefix(root) -> str:
+    """What goes before a catalogue key to show a file as under the folder named."""
+    given = os.fspath(root)
+    return "" if os.path.normpath(given) == "." else os.path.join(given, "")
+
+
+@dataclass
+class _Plan:
+    root: Path
+    cat_path: Path
+    shown: str                      # the prefix of the paths shown
+    found: dict                     # walk()'s
+    jobs: list[_Job]
+    unchanged: list[str]
+    gone: list[str]
+    start: float
 
 
 @dataclass
@@ -151,46 +202,107 @@ class _Options:
     ctx: object
     inline: bool
     validate: bool
-    full: bool
     all_files: bool
+    fail_fast: bool
     progress: object
-    cancel: threading.Event | None
 
 
-def _scan_into(cat_path: Path, root: Path, report: ScanReport, o: _Options) -> None:
-    with Catalog(cat_path, root, create=True) as cat:
-        found = walk(root, o.all_files)
-        report.found = len(found)
-        jobs, report.unchanged, gone = plan(found, cat.stat_index(), o.full)
-        report.deleted = cat.mark_deleted(gone) if gone else 0
-        new = {j.rel for j in jobs if j.is_new}
+class ScanBatch(Batch):
+    """A scan's results as they are committed; ``report`` (its ScanReport) is complete
+    once the batch has been iterated. A result's ``path`` is the file as under the folder
+    named (the catalogue key after that folder's prefix)."""
+
+    def __init__(self, work: _Plan, options: _Options, cancel: threading.Event | None):
+        self._work, self._options = work, options
+        self.report = ScanReport(str(work.root), str(work.cat_path), found=len(work.found),
+                                 unchanged=len(work.unchanged))
+        self._given = 0
+        found = work.found
+        super().__init__(self._scan(), [work.shown + rel for rel in found],
+                         sum(found[j.rel][1] for j in work.jobs), cancel)
+
+    def __iter__(self) -> Iterator[FileResult]:
+        try:
+            yield from super().__iter__()
+        finally:        # the summary's time is the scan's, its walk and plan included
+            self.summary.elapsed_s = time.perf_counter() - self._work.start
+
+    def _scan(self) -> Iterator[FileResult]:
+        w, report = self._work, self.report
+        try:
+            with _catalog_errors(w.cat_path), Catalog(w.cat_path, w.root, create=True) as cat:
+                try:
+                    report.deleted = cat.mark_deleted(w.gone) if w.gone else 0
+                    for rel in w.unchanged:
+                        self._given += 1
+                        yield FileResult(w.shown + rel, SKIPPED, "unchanged", data={"change": "unchanged"})
+                    yield from self._probed(cat)
+                finally:
+                    cat.set_meta("last_scan", str(time.time()))
+        finally:
+            report.interrupted = self._given < report.found
+            report.elapsed_s = time.perf_counter() - w.start
+
+    def _probed(self, cat: Catalog) -> Iterator[FileResult]:
+        w, o = self._work, self._options
+        new = {j.rel for j in w.jobs if j.is_new}
         done = 0
         if o.progress:
-            o.progress(0, len(jobs))
-        try:
-            for batch in _probe_all(jobs, o):
-                _record(cat, batch, report, new, o.all_files)
-                done += len(batch)
+            o.progress(0, len(w.jobs))
+        # closing: a fail-fast stop or a closed batch ends the engine's workers at once
+        with contextlib.closing(_probe_all(w.jobs, o, self.cancel)) as probed:
+            for rows in probed:
+                first = next((i for i, row in enumerate(rows) if _fails(row, o.all_files)), None)
+                stop = o.fail_fast and first is not None
+                if stop:
+                    rows = rows[:first + 1]     # the files after it are left for the next scan
+                results = _record(cat, rows, self.report, new, o.all_files, w)
+                done += len(rows)
                 if o.progress:
-                    o.progress(done, len(jobs))
-        except KeyboardInterrupt:
-            report.interrupted = True
-        report.interrupted = report.interrupted or bool(o.cancel and o.cancel.is_set())
-        cat.set_meta("last_scan", str(time.time()))
+                    o.progress(done, len(w.jobs))
+                for result in results:
+                    self._given += 1
+                    yield result
+                if stop:
+                    self.cancel.set()           # the engine stops the batches in flight
+                    return
+
+
+@contextlib.contextmanager
+def _catalog_errors(path: Path):
+    """sqlite3.OperationalError (locked by another writer past the timeout, disk full) as a
+    UsageError naming the catalogue."""
+    try:
+        yield
+    except sqlite3.OperationalError as exc:
+        raise UsageError(f"{path}: {exc}; what was read so far is kept") from None
+
+
+def _fails(row: dict, all_files: bool) -> bool:
+    """Whether a probe row is recorded with an error (a failed file)."""
+    return bool(row.get("error")) and not (all_files and row.get("unrecognised"))
 
 
 def _record(cat: Catalog, batch: list[dict], report: ScanReport, new: set[str],
-            all_files: bool) -> None:
-    touched, rows = [], []
+            all_files: bool, w: _Plan) -> list[FileResult]:
+    """Commit one batch's rows, count them in ``report``, and give each file's result."""
+    touched, rows, results = [], [], []
     for row in batch:
+        rel = row["path"]
+        path, size = w.shown + rel, w.found[rel][1]     # the size the progress counted
         if row.get("missing"):
-            continue
-        if row.get("unchanged"):
-            touched.append((row["path"], row["size"], row["mtime_ns"]))
-            continue
-        if all_files and row.get("unrecognised"):
-            continue        # --all-files: a file no format claims is simply not a motion file
-        rows.append(row)
+            results.append(FileResult(path, SKIPPED, "gone since the walk (the next scan "
+                                      "marks it deleted)", size=size))
+        elif row.get("unchanged"):
+            touched.append((rel, row["size"], row["mtime_ns"]))
+            results.append(FileResult(path, SKIPPED, "touched: same content, new mtime recorded",
+                                      data={"change": "touched"}, size=size))
+        elif all_files and row.get("unrecognised"):
+            # --all-files: a file no format claims is simply not a motion file
+            results.append(FileResult(path, SKIPPED, "not a motion file", size=size))
+        else:
+            rows.append(row)
+            results.append(_recorded(row, rel in new, path, size))
     if touched:
         cat.touch(touched)
         report.touched += len(touched)
@@ -202,38 +314,55 @@ def _record(cat: Catalog, batch: list[dict], report: ScanReport, new: set[str],
         bad = [r["path"] for r in rows if r.get("error")]
         report.errors += len(bad)
         report.error_paths += bad
+    return results
 
 
-def _probe_all(jobs: list[_Job], o: _Options):
+def _recorded(row: dict, is_new: bool, path: str, size: int) -> FileResult:
+    """The result of a file read and recorded: failed with its error, or done."""
+    change = "new" if is_new else "changed"
+    if row.get("error"):
+        return FileResult(path, FAILED, row["error"], data={"change": change}, size=size)
+    what = f"{row['format']}, {_count(row['frames'], 'frame')}"
+    if row.get("n_warnings"):
+        what += f", {_count(row['n_warnings'], 'warning')}"
+    return FileResult(path, DONE, f"{change}: {what}", size=size,
+                      data={"change": change, "format": row["format"], "frames": row["frames"]})
+
+
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}{'' if n == 1 else 's'}"
+
+
+def _probe_all(jobs: list[_Job], o: _Options, cancel: threading.Event):
     """Yield probe results batch by batch, as batches complete."""
     batches = [[(j.path, j.rel, j.known_hash) for j in jobs[i:i + BATCH]]
                for i in range(0, len(jobs), BATCH)]
     if o.inline or (len(batches) == 1 and not o.ctx.runner.scheduler_address()):
         for b in batches:
-            if o.cancel and o.cancel.is_set():
+            if cancel.is_set():
                 return
             yield probe_batch(b, o.validate)
         return
-    yield from _probe_on_engine(batches, o)
+    yield from _probe_on_engine(batches, o, cancel)
 
 
-def _probe_on_engine(batches: list[list], o: _Options):
+def _probe_on_engine(batches: list[list], o: _Options, cancel: threading.Event):
     from ..services.jobs import Task
     by_key = {str(i): b for i, b in enumerate(batches)}
     retry = []
     with o.ctx.engine(len(batches)) as engine:
         tasks = [Task(k, probe_batch, (b, o.validate)) for k, b in by_key.items()]
-        for outcome in engine.run(tasks, o.cancel):
+        for outcome in engine.run(tasks, cancel):
             if outcome.ok:
                 yield outcome.value
             elif len(by_key[outcome.key]) == 1:
                 yield [_failed_row(by_key[outcome.key][0], outcome.error)]
             else:
                 retry += [[job] for job in by_key[outcome.key]]
-        if retry and not (o.cancel and o.cancel.is_set()):
+        if retry and not cancel.is_set():
             singles = {f"r{i}": b for i, b in enumerate(retry)}
             tasks = [Task(k, probe_batch, (b, o.validate)) for k, b in singles.items()]
-            for outcome in engine.run(tasks, o.cancel):
+            for outcome in engine.run(tasks, cancel):
                 yield outcome.value if outcome.ok else [_failed_row(singles[outcome.key][0], outcome.error)]
 
 

@@ -91,6 +91,9 @@ class Batch:
         self.single = single                # one file named as such, not a batch
 
     def __iter__(self) -> Iterator[FileResult]:
+        """The results as they complete. Stopping early (a ``break``, an exception, closing
+        this iterator) closes the results too, so an engine stops its workers and the
+        operation finishes its records then rather than when the batch is collected."""
         start = time.perf_counter()
         try:
             for result in self._results:
@@ -98,6 +101,9 @@ class Batch:
                 yield result
         finally:
             self.summary.elapsed_s = time.perf_counter() - start
+            close = getattr(self._results, "close", None)
+            if close is not None:
+                close()
 
     def in_order(self) -> list[FileResult]:
         """Every result, in the order of the files (they complete in any order)."""
@@ -105,9 +111,14 @@ class Batch:
         return sorted(self, key=lambda r: place.get(r.path, len(place)))
 
     def run(self) -> Summary:
-        """Go through the whole batch, ignoring the results one by one."""
-        for _ in self:
-            pass
+        """Go through the whole batch, ignoring the results one by one. Interrupted (ctrl+c),
+        the results are closed before the exception goes on, not when it is collected."""
+        results = iter(self)
+        try:
+            for _ in results:
+                pass
+        finally:
+            results.close()
         return self.summary
 
 
