@@ -131,11 +131,14 @@ def test_compress_goes_past_every_bad_file_and_names_each_once(mixed_archive, tm
 def test_scan_catalogues_every_file_and_lists_the_bad_ones(mixed_archive, locked_out):
     root, n_good, bad = mixed_archive
     r = mocapterm("scan", root, "--json", "--timeout", "20", timeout=600, **locked_out)
-    report = json.loads(r.stdout)
-    assert report["found"] == n_good + len(bad) + 1, r.stderr
+    assert r.returncode == 1, r.stderr
+    *files, report = [json.loads(line) for line in r.stdout.splitlines()]   # then the report
+    assert report["summary"] and report["found"] == len(files) == n_good + len(bad) + 1, r.stderr
     errors = {Path(p).name for p in report["error_paths"]}
     assert len(errors) == len(report["error_paths"])            # each once
     assert set(bad) <= errors <= set(bad) | {"deep.bvh"}
+    failed = sorted(Path(f["path"]).name for f in files if f["status"] == "failed")
+    assert failed == sorted(errors)                             # each bad file failed once
     from mocapterm.library import Catalog
     with Catalog(root / ".mocapterm" / "catalog.sqlite") as cat:
         assert cat.get("sub/locked.bvh").error == "cannot read: permission denied"
@@ -144,7 +147,8 @@ def test_scan_catalogues_every_file_and_lists_the_bad_ones(mixed_archive, locked
         assert odd.name == "caf\\xe9_take"              # shown escaped
         assert ODD_NAME in {c.path for c in cat.search("")}
     again = mocapterm("scan", root, "--json", **locked_out)
-    assert json.loads(again.stdout)["unchanged"] == n_good + len(bad) + 1, again.stderr
+    assert again.returncode == 0, again.stderr
+    assert json.loads(again.stdout.splitlines()[-1])["unchanged"] == n_good + len(bad) + 1
 
 
 LOCKED = os.path.join("takes", "locked.bvh")
