@@ -72,6 +72,7 @@ class _Job:
     rel: str
     known_hash: str | None
     is_new: bool
+    size: int = 0
 
 
 def motion_extensions() -> set[str]:
@@ -121,15 +122,15 @@ def plan(found: dict, index: dict, full: bool = False) -> tuple[list[_Job], list
     for rel, (path, size, mtime) in found.items():
         old = index.get(rel)
         if old is None or full:
-            jobs.append(_Job(path, rel, None, old is None))
+            jobs.append(_Job(path, rel, None, old is None, size))
             continue
         old_size, old_mtime, old_hash, deleted = old
         if (size, mtime) == (old_size, old_mtime) and not deleted:
             unchanged.append(rel)
         elif size == old_size and old_hash:
-            jobs.append(_Job(path, rel, old_hash, False))   # maybe only touched: hash decides
+            jobs.append(_Job(path, rel, old_hash, False, size))   # maybe only touched: hash decides
         else:
-            jobs.append(_Job(path, rel, None, False))
+            jobs.append(_Job(path, rel, None, False, size))
     gone = [rel for rel, (_, _, _, deleted) in index.items() if not deleted and rel not in found]
     return jobs, unchanged, gone
 
@@ -219,7 +220,7 @@ class ScanBatch(Batch):
         self._given = 0
         found = work.found
         super().__init__(self._scan(), [work.shown + rel for rel in found],
-                         sum(found[j.rel][1] for j in work.jobs), cancel)
+                         sum(j.size for j in work.jobs), cancel)
 
     def __iter__(self) -> Iterator[FileResult]:
         try:
@@ -335,23 +336,27 @@ def _count(n: int, noun: str) -> str:
 
 def _probe_all(jobs: list[_Job], o: _Options, cancel: threading.Event):
     """Yield probe results batch by batch, as batches complete."""
-    batches = [[(j.path, j.rel, j.known_hash) for j in jobs[i:i + BATCH]]
-               for i in range(0, len(jobs), BATCH)]
+    chunks = [jobs[i:i + BATCH] for i in range(0, len(jobs), BATCH)]
+    batches = [[(j.path, j.rel, j.known_hash) for j in chunk] for chunk in chunks]
     if o.inline or (len(batches) == 1 and not o.ctx.runner.scheduler_address()):
         for b in batches:
             if cancel.is_set():
                 return
             yield probe_batch(b, o.validate)
         return
-    yield from _probe_on_engine(batches, o, cancel)
+    yield from _probe_on_engine(batches, [sum(j.size for j in c) for c in chunks], o, cancel)
 
 
-def _probe_on_engine(batches: list[list], o: _Options, cancel: threading.Event):
+def _probe_on_engine(batches: list[list], sizes: list[int], o: _Options,
+                     cancel: threading.Event):
+    """The batches on the engine (``sizes``: their bytes, by which a Dask engine groups
+    them); a batch that fails as a whole is probed again a file a task."""
     from ..services.jobs import Task
     by_key = {str(i): b for i, b in enumerate(batches)}
     retry = []
     with o.ctx.engine(len(batches)) as engine:
-        tasks = [Task(k, probe_batch, (b, o.validate)) for k, b in by_key.items()]
+        tasks = [Task(k, probe_batch, (b, o.validate), size)
+                 for (k, b), size in zip(by_key.items(), sizes)]
         for outcome in engine.run(tasks, cancel):
             if outcome.ok:
                 yield outcome.value
