@@ -15,8 +15,8 @@ file of the client (this process) and of the workers; each figure is the best of
 
 The Dask cluster is what ``LocalCluster(n_workers=2, threads_per_worker=1, processes=True)``
 makes, but started as ``dask scheduler`` and ``dask worker --nworkers 2 --nthreads 1`` in
-processes of their own (``worker-saturation`` 1.0 and the workers' statistical profiler
-off, as docs/scale.md advises), so that the scheduler's and nannies' CPU is not counted as
+processes of their own (with docs/dask-mocapterm.yaml, the settings docs/scale.md
+advises), so that the scheduler's and nannies' CPU is not counted as
 the client's. It is started and warmed once, as a real cluster outlives a batch; the local
 engine starts its workers for each batch.
 
@@ -53,6 +53,7 @@ TAKES = ["walk-cycle.bvh", "angry_13_000.bvh", "Swagger2.bvh", "neutral_01_000.b
          "Brekel_03_11_2016_15_47_42_body1.bvh", "t-pose.bvh", "bandai_bow_musical_001.bvh",
          "Swagger.bvh", "131_01.bvh"]
 FOLDER = 100
+DASK_SETTINGS = ROOT / "docs" / "dask-mocapterm.yaml"     # what docs/scale.md advises
 
 
 def make_archive(folder: Path, n: int, corpus: Path) -> Path:
@@ -80,8 +81,7 @@ class Cluster:
 
     def __init__(self, folder: Path):
         self.file = folder / "scheduler.json"
-        env = dict(os.environ, DASK_DISTRIBUTED__SCHEDULER__WORKER_SATURATION="1.0",
-                   DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED="False")
+        env = dict(os.environ, DASK_CONFIG=str(DASK_SETTINGS))
         log = open(folder / "dask.log", "ab")
         self.processes = [subprocess.Popen(
             [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
@@ -228,6 +228,7 @@ def main(argv=None) -> None:
     parser.add_argument("--corpus", type=Path, default=CORPUS)
     args = parser.parse_args(argv)
     ops = [o for o in args.ops.split(",") if o]
+    with_bytecode()
     with tempfile.TemporaryDirectory(prefix="bench_scale_") as tmp:
         scratch = Path(tmp)
         archive = make_archive(scratch / "archive", args.files, args.corpus)
@@ -254,6 +255,15 @@ def main(argv=None) -> None:
         print(f"client's ledger entry per compressed file (the output's stat, one line appended): "
               f"{ledger_cost(archive, scratch):.2f} ms")
         print(f"# load average after: {os.getloadavg()[0]:.2f}")
+
+
+def with_bytecode() -> None:
+    """Workers that start as an installed mocapterm's do: with its modules compiled once
+    (pip compiles them when it installs). Under PYTHONDONTWRITEBYTECODE every worker would
+    compile them again as it starts, 0.2 s of CPU, a cost a real cluster does not pay."""
+    if os.environ.pop("PYTHONDONTWRITEBYTECODE", None) is not None:
+        subprocess.run([sys.executable, "-m", "compileall", "-q", str(ROOT / "src" / "mocapterm")],
+                       check=True)
 
 
 def run_all(ops, ctxs: dict, archive: Path, work: Path, scratch: Path, cluster,

@@ -315,3 +315,14 @@ def _wait_for_workers(address: str, n: int) -> None:
     """The next test starts with the whole cluster (a restarted worker takes seconds)."""
     with distributed.Client(address, set_as_default=False) as client:
         client.wait_for_workers(n, timeout=60)
+
+
+def test_the_advised_dask_settings_file_holds_what_docs_scale_says():
+    import dask.config
+    root = Path(__file__).resolve().parents[1]
+    settings = next(iter(dask.config.collect_yaml([str(root / "docs" / "dask-mocapterm.yaml")])))
+    d = settings["distributed"]
+    assert d["scheduler"]["worker-saturation"] == 1.0
+    assert d["worker"]["profile"]["enabled"] is False
+    assert d["nanny"]["pre-spawn-environ"]["MALLOC_TRIM_THRESHOLD_"] == 32 * 2**20
+    assert "dask-mocapterm.yaml" in (root / "docs" / "scale.md").read_text()
