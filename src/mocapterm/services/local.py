@@ -74,19 +74,27 @@ class _Worker:
         return self.process.poll() is None
 
     def stop(self, kill: bool = False) -> None:
-        if self.alive:
-            if kill:
-                self.process.kill()
-            else:
-                try:
-                    self.inbox.send(None)
-                except OSError:
-                    pass
-            try:
-                self.process.wait(timeout=2)
-            except subprocess.TimeoutExpired:
-                self.process.kill()
-                self.process.wait()
+        self.ask_to_stop(kill)
+        self.wait_stopped()
+
+    def ask_to_stop(self, kill: bool = False) -> None:
+        """Tell the worker to exit after its task (or kill it); ``wait_stopped`` waits."""
+        if not self.alive:
+            return
+        if kill:
+            self.process.kill()
+            return
+        try:
+            self.inbox.send(None)
+        except OSError:
+            pass
+
+    def wait_stopped(self) -> None:
+        try:
+            self.process.wait(timeout=2)
+        except subprocess.TimeoutExpired:
+            self.process.kill()
+            self.process.wait()
         self.inbox.close()
         self.conn.close()
 
@@ -127,7 +135,9 @@ class LocalEngine:
                     yield outcome
         finally:
             for worker in running:
-                worker.stop(kill=True)
+                worker.ask_to_stop(kill=True)
+            for worker in running:
+                worker.wait_stopped()
 
     def _hand_out(self, queue: deque, running: list[_Worker], cancel) -> None:
         while queue and len(running) < self.workers and not _set(cancel):
@@ -175,8 +185,11 @@ class LocalEngine:
         return Outcome(worker.task.key, error=cause)
 
     def close(self) -> None:
+        """Stop the idle workers, all at once: each takes tens of milliseconds to exit."""
+        for worker in self._idle:
+            worker.ask_to_stop()
         while self._idle:
-            self._idle.pop().stop()
+            self._idle.pop().wait_stopped()
 
     def __enter__(self):
         return self

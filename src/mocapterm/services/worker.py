@@ -9,6 +9,7 @@ multiprocessing's spawn: nothing re-runs the parent's main script (a script with
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 from multiprocessing.connection import Connection
@@ -53,4 +54,8 @@ def main(argv: list[str]) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+    status = main(sys.argv[1:])
+    sys.stderr.flush()
+    # Without the interpreter's teardown (tens of milliseconds with numpy and the codecs
+    # loaded), which the parent would wait for at the end of every batch.
+    os._exit(status)
