@@ -9,11 +9,11 @@ from __future__ import annotations
 
 import json
 import sys
-from contextlib import contextmanager
 from pathlib import Path
 
 import click
 
+from ..cli_batch import progress_bar
 from ..plugins import hookimpl
 
 _CATALOG_OPTION = click.option(
@@ -40,25 +40,10 @@ def _frames(text: str | None) -> tuple[int, int | None] | None:
     return frames
 
 
-@contextmanager
-def _progress(label: str, enabled: bool = True):
-    """A rich progress bar on stderr when it is a terminal: yields ``update(done, total)``,
-    or None (no bar) when disabled or piped."""
-    if not enabled or not sys.stderr.isatty():
-        yield None
-        return
-    from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
-    with Progress("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
-                  TimeRemainingColumn(), console=Console(stderr=True), transient=True) as bar:
-        task = bar.add_task(label, total=None)
-        yield lambda done, total: bar.update(task, completed=done, total=total)
-
-
 def _fill(cat, quiet: bool) -> None:
     """Descriptors and QA for catalogued clips that lack them (read in full here, once)."""
     from .insight import fill_missing
-    with _progress("reading clips for descriptors and QA", enabled=not quiet) as progress:
+    with progress_bar("reading clips for descriptors and QA", enabled=not quiet) as progress:
         n = fill_missing(cat, progress)
     if n and not quiet:
         click.echo(f"read {n} clip{'' if n == 1 else 's'} in full for descriptors and QA "
@@ -135,7 +120,7 @@ def duplicates(catalog, archive, as_json):
     with open_catalog(catalog, archive) as cat:
         _fill(cat, as_json)
         index = Index.from_catalog(cat)
-        with _progress("comparing clips", enabled=not as_json) as progress:
+        with progress_bar("comparing clips", enabled=not as_json) as progress:
             found = groups(index, duplicate_pairs(index, _frame_reader(cat, index), progress=progress))
         for g in found:
             g["files"] = [str(cat.absolute(f)) for f in g["files"]]

@@ -10,12 +10,11 @@ before any work (``mocapterm.outputs``): never over an input, never two outputs 
 from __future__ import annotations
 
 import json
-import sys
-from contextlib import contextmanager
 from pathlib import Path
 
 import click
 
+from ..cli_batch import progress_bar
 from ..cli_read_options import read_option_flags
 from ..errors import UsageError
 from .options import parse_seconds, parse_window
@@ -55,20 +54,6 @@ def _decay_options(method: str, decay: str | None) -> dict:
     if "decay" not in synth.parameters:
         raise UsageError(f"--decay applies to inertialize, not to {method}")
     return {"decay": decay}
-
-
-@contextmanager
-def _progress(label: str, enabled: bool = True):
-    """A rich progress bar on stderr (when it is a terminal); yields update(done, total)."""
-    if not enabled or not sys.stderr.isatty():
-        yield lambda done, total: None
-        return
-    from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-    with Progress(TextColumn(label), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                  console=Console(stderr=True), transient=True) as bar:
-        task = bar.add_task(label, total=None)
-        yield lambda done, total: bar.update(task, completed=done, total=total)
 
 
 def _seam_table(title: str, rows: list[dict]):
@@ -217,7 +202,7 @@ def choreo(plan_path, output, report_path, as_json, read_options):
     _check_outputs(inputs, output, report_path, as_json=as_json)
     try:   # what the plan asks that its clips cannot do: the error names the plan
         clips = load_clips(plan, read_options=read_options)
-        with _progress("transitions", not as_json) as update:
+        with progress_bar("transitions", not as_json) as update:
             motion, report = choreograph(plan, clips, progress=update)
     except SynthesisError as exc:
         if str(exc).startswith(f"{plan_path}:"):
@@ -270,7 +255,7 @@ def graph_build(paths, output, threshold, window, per_pair, max_jerk, as_json, r
         raise UsageError("no motion files found")
     _check_outputs(inputs_of(*files, read_options=read_options), output)
     clips = [_load_motion(p, read_options) for p in files]
-    with _progress("clip pairs", not as_json) as update:
+    with progress_bar("clip pairs", not as_json) as update:
         g = build_graph(clips, [str(p) for p in files], threshold_cm=threshold,
                         window_s=parse_seconds(window, "--window", allow_zero=False),
                         per_pair=per_pair, max_jerk_ratio=max_jerk, progress=update)
