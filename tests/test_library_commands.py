@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import shutil
+from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
@@ -11,12 +12,17 @@ from click.testing import CliRunner
 from mocapterm.cli import cli
 
 
-@pytest.fixture
-def archive(tmp_path, sample_data):
-    root = tmp_path / "archive"
+def sample_takes(root: Path, sample_data: Path) -> Path:
+    """``root``, made, holding a copy of every BVH take of sample_data."""
     root.mkdir()
     for f in sample_data.glob("*.bvh"):
         shutil.copyfile(f, root / f.name)
+    return root
+
+
+@pytest.fixture
+def archive(tmp_path, sample_data):
+    root = sample_takes(tmp_path / "archive", sample_data)
     (root / "broken.bvh").write_text("HIERARCHY\nROOT Hips\n{\n")
     return root
 
@@ -146,11 +152,7 @@ def test_tagging_a_folder_without_clips_says_so(archive, tmp_path):
 
 @pytest.fixture
 def good_archive(tmp_path, sample_data):
-    root = tmp_path / "good"
-    root.mkdir()
-    for f in sample_data.glob("*.bvh"):
-        shutil.copyfile(f, root / f.name)
-    return root
+    return sample_takes(tmp_path / "good", sample_data)
 
 
 def test_scan_exits_0_when_every_file_reads_and_1_when_one_fails(good_archive, archive):
