@@ -187,6 +187,58 @@ def test_an_unreadable_file_is_one_line_naming_it(case, tmp_path, locked_out):
     assert not (tmp_path / "out.trc").exists() and not (tmp_path / "out.mcz").exists()
 
 
+@pytest.fixture
+def locked_folder(tmp_path):
+    """``takes/good.bvh`` beside ``takes/locked/``, a folder nobody may list (a take in it);
+    its permissions are given back afterwards, so that the test's folder can be removed."""
+    (tmp_path / "takes" / "locked").mkdir(parents=True)
+    shutil.copyfile(SAMPLE, tmp_path / "takes" / "good.bvh")
+    shutil.copyfile(SAMPLE, tmp_path / "takes" / "locked" / "hidden.bvh")
+    (tmp_path / "takes" / "locked").chmod(0)
+    yield tmp_path
+    (tmp_path / "takes" / "locked").chmod(0o755)
+
+
+FOLDER_LINE = (f"{os.path.join('takes', 'locked')}: cannot read this folder: permission denied; "
+               "its files were left out")
+
+
+@pytest.mark.parametrize("args, done", [
+    (["compress", "takes", "-o", "out", "--codec", "lossless"], "1 done, 1 failed, 0 skipped"),
+    (["convert", "takes", "-o", "out", "--to", "trc"], "1 done, 1 failed, 0 skipped"),
+    (["info", "takes"], "good.bvh"),
+    (["validate", "takes"], "2 files, 1 bad"),
+    (["report", "takes", "--codec", "lossless"], "good.bvh"),
+], ids=lambda a: a[0] if isinstance(a, list) else "")
+def test_a_folder_that_cannot_be_listed_fails_naming_it(args, done, locked_folder, locked_out):
+    r = mocapterm(*args, cwd=locked_folder, timeout=120, **locked_out)
+    assert r.returncode == 1, r.stdout + r.stderr
+    both = " ".join((r.stdout + r.stderr).split())     # report's table folds long lines
+    assert both.count(FOLDER_LINE) == 1 and done in both, r.stdout + r.stderr
+    assert "Traceback" not in r.stderr and "internal error" not in r.stderr
+
+
+def test_a_scan_keeps_the_files_of_a_folder_it_cannot_list(locked_folder, locked_out):
+    (locked_folder / "takes" / "locked").chmod(0o755)
+    assert mocapterm("scan", "takes", cwd=locked_folder).returncode == 0
+    (locked_folder / "takes" / "locked").chmod(0)
+    r = mocapterm("scan", "takes", "--json", cwd=locked_folder, **locked_out)
+    assert r.returncode == 1, r.stderr
+    *files, report = [json.loads(line) for line in r.stdout.splitlines()]
+    failed = [(f["path"], f["error"]) for f in files if f["status"] == "failed"]
+    assert failed == [(os.path.join("takes", "locked"),
+                       FOLDER_LINE.split(": ", 1)[1] + " (and kept in the catalogue)")]
+    assert report["deleted"] == 0 and report["unreadable_folders"] == [os.path.join("takes", "locked")]
+    from mocapterm.library import Catalog
+    with Catalog(locked_folder / "takes" / ".mocapterm" / "catalog.sqlite") as cat:
+        kept = cat.get("locked/hidden.bvh")
+        assert kept is not None and not kept.deleted
+    (locked_folder / "takes" / "locked").chmod(0o755)
+    again = mocapterm("scan", "takes", "--json", cwd=locked_folder, **locked_out)
+    assert again.returncode == 0, again.stderr
+    assert json.loads(again.stdout.splitlines()[-1])["unchanged"] == 2
+
+
 def test_decompress_says_an_unreadable_container_in_one_line(tmp_path, locked_out):
     (tmp_path / "takes").mkdir()
     for name in ("good", "locked"):

@@ -145,11 +145,6 @@ def cli(ctx, debug):
     warnings.showwarning = _show_warning
 
 
-def _expand(paths) -> list[Path]:
-    from .io import iter_motion_files
-    return list(iter_motion_files(paths))
-
-
 @cli.command()
 @click.argument("paths", nargs=-1, required=True, type=INPUTS)
 @click.option("--json", "as_json", is_flag=True, help="Print a JSON array, one object a file.")

@@ -45,7 +45,10 @@ def os_reason(exc: OSError) -> str:
 def cannot_read(path: str | os.PathLike | None, exc: OSError, **where) -> FormatError:
     """The error of a file that could not be opened or read, one line for every reader and
     command: "PATH: cannot read: permission denied". ``where``: ``line`` or ``offset``, as
-    FormatError takes them."""
+    FormatError takes them. A folder a walk could not list is given to the readers as it
+    is, so that it is named: "PATH: cannot read this folder: permission denied; ..."."""
+    if path is not None and os.path.isdir(path):
+        return FormatError(path, f"cannot read this folder: {os_reason(exc)}; its files were left out")
     return FormatError(path, f"cannot read: {os_reason(exc)}", **where)
 
 

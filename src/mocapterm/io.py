@@ -353,7 +353,9 @@ def iter_motion_files(paths) -> "list[Path]":
         if not p.is_dir():
             out.append(p)
             continue
-        for root, dirs, files in os.walk(p):
+        # A folder that cannot be listed is given as it is: reading it fails, naming it,
+        # where skipping it would leave its files out unsaid.
+        for root, dirs, files in os.walk(p, onerror=lambda exc: out.append(Path(exc.filename))):
             dirs[:] = sorted(d for d in dirs if not d.startswith("."))
             for name in sorted(files):
                 if (not name.startswith(".") and any(s in exts for s in _suffixes(Path(name)))

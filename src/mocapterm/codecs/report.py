@@ -141,8 +141,8 @@ def report_files(paths) -> list[Path]:
     out = []
     for p in map(Path, paths):
         walked = iter_motion_files([p])
-        out += walked if not p.is_dir() else [
-            f for f in walked if any(s in skeleton_exts for s in _suffixes(f))]
+        out += walked if not p.is_dir() else [     # with the folders it could not list
+            f for f in walked if any(s in skeleton_exts for s in _suffixes(f)) or f.is_dir()]
     return [p for p in out if not p.name.lower().endswith(".mcz")]
 
 

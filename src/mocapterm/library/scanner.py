@@ -27,7 +27,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..errors import UsageError
+from ..errors import UsageError, os_reason
 from ..services.batch import DONE, FAILED, SKIPPED, Batch, FileResult
 from .catalog import Catalog, default_catalog_path
 from .probe import probe_batch
@@ -41,7 +41,9 @@ class ScanReport:
     touched (same content, new mtime), unchanged, and deleted since the last scan; errors
     (recorded with their error in this scan, listed in ``error_paths``, catalogue keys).
     ``interrupted``: the scan stopped before every file was looked at (cancelled, ctrl+c
-    or ``fail_fast``); what it recorded is kept and the next scan goes on from there."""
+    or ``fail_fast``); what it recorded is kept and the next scan goes on from there.
+    ``unreadable_folders``: folders the walk could not list (as shown); the files
+    catalogued under them are kept as they were, not marked deleted."""
 
     root: str
     catalog: str
@@ -55,6 +57,7 @@ class ScanReport:
     elapsed_s: float = 0.0
     interrupted: bool = False
     error_paths: list[str] = field(default_factory=list)
+    unreadable_folders: list[str] = field(default_factory=list)
 
     @property
     def read(self) -> int:
@@ -85,11 +88,14 @@ def _has_extension(name: str, exts: set[str]) -> bool:
     return any(lower.endswith(e) for e in exts)
 
 
-def walk(root: str | os.PathLike, all_files: bool = False) -> dict[str, tuple[str, int, int]]:
+def walk(root: str | os.PathLike, all_files: bool = False,
+         unreadable: dict[str, str] | None = None) -> dict[str, tuple[str, int, int]]:
     """rel path -> (absolute path, size, mtime_ns) of the motion files under root.
 
     Hidden files and folders (the catalogue's own among them) are skipped; symlinked folders
     are not followed (no loops). Without ``all_files`` only names a format claims are kept.
+    A folder that cannot be listed goes into ``unreadable`` (its rel prefix, "" for root,
+    -> the reason), when given.
     """
     exts = motion_extensions()
     root = os.path.abspath(root)
@@ -99,8 +105,10 @@ def walk(root: str | os.PathLike, all_files: bool = False) -> dict[str, tuple[st
         folder, rel_folder = stack.pop()
         try:
             entries = list(os.scandir(folder))
-        except OSError:
-            continue        # unreadable folder: nothing to catalogue there
+        except OSError as exc:
+            if unreadable is not None:
+                unreadable[rel_folder] = os_reason(exc)
+            continue
         for entry in entries:
             if entry.name.startswith("."):
                 continue
@@ -116,8 +124,11 @@ def walk(root: str | os.PathLike, all_files: bool = False) -> dict[str, tuple[st
     return found
 
 
-def plan(found: dict, index: dict, full: bool = False) -> tuple[list[_Job], list[str], list[str]]:
-    """Which files to read: (jobs, the files unchanged, paths to mark deleted)."""
+def plan(found: dict, index: dict, full: bool = False,
+         unlisted: tuple[str, ...] = ()) -> tuple[list[_Job], list[str], list[str]]:
+    """Which files to read: (jobs, the files unchanged, paths to mark deleted). A file
+    under a folder of ``unlisted`` (rel prefixes the walk could not list) is not deleted:
+    its folder may be back on the next scan."""
     jobs, unchanged = [], []
     for rel, (path, size, mtime) in found.items():
         old = index.get(rel)
@@ -131,7 +142,8 @@ def plan(found: dict, index: dict, full: bool = False) -> tuple[list[_Job], list
             jobs.append(_Job(path, rel, old_hash, False, size))   # maybe only touched: hash decides
         else:
             jobs.append(_Job(path, rel, None, False, size))
-    gone = [rel for rel, (_, _, _, deleted) in index.items() if not deleted and rel not in found]
+    gone = [rel for rel, (_, _, _, deleted) in index.items()
+            if not deleted and rel not in found and not rel.startswith(unlisted)]
     return jobs, unchanged, gone
 
 
@@ -173,11 +185,17 @@ def scan_batch(root: str | os.PathLike, catalog: str | os.PathLike | None = None
     if workers is not None and workers > 1:
         ctx = ctx.with_runner(jobs=workers)
     with _catalog_errors(cat_path), Catalog(cat_path, root, create=True) as cat:
-        found = walk(root, all_files)
-        jobs, unchanged, gone = plan(found, cat.stat_index(), full)
-    work = _Plan(root, cat_path, shown, found, jobs, unchanged, gone, start)
+        unreadable: dict[str, str] = {}
+        found = walk(root, all_files, unreadable)
+        jobs, unchanged, gone = plan(found, cat.stat_index(), full, tuple(unreadable))
+    work = _Plan(root, cat_path, shown, found, jobs, unchanged, gone, start, unreadable)
     options = _Options(ctx, workers == 1, validate, all_files, fail_fast, progress)
     return ScanBatch(work, options, cancel)
+
+
+def _folder_shown(work: "_Plan", rel_folder: str) -> str:
+    """A folder of the walk as shown: its rel prefix under the folder named."""
+    return (work.shown + rel_folder).rstrip("/") or os.fspath(work.root)
 
 
 def _shown_prefix(root) -> str:
@@ -196,6 +214,7 @@ class _Plan:
     unchanged: list[str]
     gone: list[str]
     start: float
+    unreadable: dict[str, str]      # folders the walk could not list -> why
 
 
 @dataclass
@@ -219,7 +238,10 @@ class ScanBatch(Batch):
                                  unchanged=len(work.unchanged))
         self._given = 0
         found = work.found
-        super().__init__(self._scan(), [work.shown + rel for rel in found],
+        self._folders = [FileResult(_folder_shown(work, rel), FAILED, f"cannot read this folder: "
+                                    f"{why}; its files were left out (and kept in the catalogue)")
+                         for rel, why in work.unreadable.items()]
+        super().__init__(self._scan(), [r.path for r in self._folders] + [work.shown + rel for rel in found],
                          sum(j.size for j in work.jobs), cancel)
 
     def __iter__(self) -> Iterator[FileResult]:
@@ -234,6 +256,8 @@ class ScanBatch(Batch):
             with _catalog_errors(w.cat_path), Catalog(w.cat_path, w.root, create=True) as cat:
                 try:
                     report.deleted = cat.mark_deleted(w.gone) if w.gone else 0
+                    report.unreadable_folders = [r.path for r in self._folders]
+                    yield from self._folders
                     for rel in w.unchanged:
                         self._given += 1
                         yield FileResult(w.shown + rel, SKIPPED, "unchanged", data={"change": "unchanged"})

@@ -122,7 +122,7 @@ def decompress(ctx, request: DecompressRequest, *, fail_fast: bool = False) -> B
     ``force``."""
     from ..io import format_named
     files = [f for f in clip_files(request.inputs, kinds=("skeleton",))
-             if f.name.lower().endswith(".mcz")]
+             if f.name.lower().endswith(".mcz") or f.is_dir()]    # a folder it could not list
     ext = ""
     if files and is_batch(request.inputs, files, request.output):
         if not request.to_format:

@@ -22,7 +22,8 @@ from .ledger import Ledger, source_stamp
 
 def clip_files(paths: Iterable, kinds: tuple[str, ...] = ("skeleton", "markers")) -> list[Path]:
     """The files named, and under directories the clips of ``kinds`` (companions left out),
-    each once: a file named twice, or named and under a folder named, is one file."""
+    each once: a file named twice, or named and under a folder named, is one file. A folder
+    that cannot be listed is kept, so that its task fails naming it."""
     from ..io import _suffixes, formats, iter_motion_files
     readers = [f for f in formats() if f.can_read]
     wanted = {e for f in readers if f.kind in kinds for e in f.extensions}
@@ -32,7 +33,8 @@ def clip_files(paths: Iterable, kinds: tuple[str, ...] = ("skeleton", "markers")
         if not p.is_dir():
             out.append(p)
             continue
-        walked = [f for f in iter_motion_files([p]) if any(s in wanted for s in _suffixes(f))]
+        walked = [f for f in iter_motion_files([p])     # with the folders it could not list
+                  if any(s in wanted for s in _suffixes(f)) or f.is_dir()]
         out += [f for f in walked if not _is_companion(f, companions)]
     return _once(out)
 
