@@ -176,3 +176,24 @@ async def test_table_draws_only_visible_lines(tmp_path):
         await pilot.press("end")
         await pilot.pause(0.1)
         assert t.current.name == "09999"
+
+
+async def test_a_rescan_warns_of_a_folder_it_cannot_list(archive, monkeypatch):
+    import os
+    from mocapterm.library import scanner
+    (archive / "private").mkdir()
+    shutil.copyfile(SAMPLE_DATA / "xia_angry_walk.bvh", archive / "private" / "walk.bvh")
+    real_scandir = os.scandir
+
+    def scandir(path):
+        if os.path.basename(path) == "private":
+            raise PermissionError(13, "Permission denied", path)
+        return real_scandir(path)
+
+    monkeypatch.setattr(scanner.os, "scandir", scandir)
+    app = MocaptermApp(archive, scan_on_start=False)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await pilot.press("u")
+        await settle(app, pilot, 0.3)
+        messages = [str(n.message) for n in app._notifications]
+        assert any("could not list" in m and m.count("private") == 1 and "kept" in m for m in messages), messages

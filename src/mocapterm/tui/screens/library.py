@@ -400,3 +400,8 @@ class LibraryScreen(Screen):
         if report.read or report.deleted:
             self.notify(f"scan: {report.new} new, {report.changed} changed, {report.deleted} "
                         f"deleted, {report.errors} with errors", timeout=4)
+        if report.unreadable_folders:
+            folders = report.unreadable_folders
+            more = f" and {len(folders) - 1} more" if len(folders) > 1 else ""
+            self.notify(f"scan could not list {printable(folders[0])}{more}; the clips "
+                        "catalogued there are kept", severity="warning", timeout=8)
