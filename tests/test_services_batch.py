@@ -229,6 +229,10 @@ def test_a_scan_keeps_the_files_of_a_folder_it_cannot_list(locked_folder, locked
     assert failed == [(os.path.join("takes", "locked"),
                        FOLDER_LINE.split(": ", 1)[1] + " (and kept in the catalogue)")]
     assert report["deleted"] == 0 and report["unreadable_folders"] == [os.path.join("takes", "locked")]
+    fast = mocapterm("scan", "takes", "--json", "--fail-fast", cwd=locked_folder, **locked_out)
+    *files, report = [json.loads(line) for line in fast.stdout.splitlines()]
+    assert fast.returncode == 1 and [f["status"] for f in files] == ["failed"], fast.stderr
+    assert report["interrupted"]                        # it stopped at the folder
     from mocapterm.library import Catalog
     with Catalog(locked_folder / "takes" / ".mocapterm" / "catalog.sqlite") as cat:
         kept = cat.get("locked/hidden.bvh")

@@ -241,8 +241,8 @@ class ScanBatch(Batch):
         self._folders = [FileResult(_folder_shown(work, rel), FAILED, f"cannot read this folder: "
                                     f"{why}; its files were left out (and kept in the catalogue)")
                          for rel, why in work.unreadable.items()]
-        super().__init__(self._scan(), [r.path for r in self._folders] + [work.shown + rel for rel in found],
-                         sum(j.size for j in work.jobs), cancel)
+        paths = [r.path for r in self._folders] + [work.shown + rel for rel in found]
+        super().__init__(self._scan(), paths, sum(j.size for j in work.jobs), cancel)
 
     def __iter__(self) -> Iterator[FileResult]:
         try:
@@ -258,6 +258,8 @@ class ScanBatch(Batch):
                     report.deleted = cat.mark_deleted(w.gone) if w.gone else 0
                     report.unreadable_folders = [r.path for r in self._folders]
                     yield from self._folders
+                    if self._folders and self._options.fail_fast:
+                        return                  # the files are left for the next scan
                     for rel in w.unchanged:
                         self._given += 1
                         yield FileResult(w.shown + rel, SKIPPED, "unchanged", data={"change": "unchanged"})
