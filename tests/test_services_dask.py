@@ -38,17 +38,24 @@ TRUNCATED = "bvh/truncated.bvh"
 def cluster():
     """Two worker processes of one thread each; a worker lost twice fails its task. A task
     goes to a worker only when a thread is free there (saturation 1.0, as docs/scale.md
-    advises), so a worker that dies takes no queued task with it."""
+    advises), so a worker that dies takes no queued task with it.
+
+    The tests kill workers on purpose, and their nannies start them again. LocalCluster
+    closes a worker's nanny for good when, 15 s (``lost-worker-timeout``) after one of its
+    deaths, no worker of that name is there: on a loaded machine that moment can fall in
+    a later restart, and the cluster would go on with one worker. So that timeout is an
+    hour here, set for as long as the cluster lives (it is read at each death)."""
     import dask
     with dask.config.set({"distributed.scheduler.allowed-failures": 1,
-                          "distributed.scheduler.worker-saturation": 1.0}):
+                          "distributed.scheduler.worker-saturation": 1.0,
+                          "distributed.deploy.lost-worker-timeout": "1h"}):
         cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                            host="127.0.0.1", dashboard_address=None,
                                            # its HTTP routes on a free port of localhost only
                                            scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
                                            silence_logs=logging.CRITICAL)
-    yield cluster
-    cluster.close()
+        yield cluster
+        cluster.close()
 
 
 @pytest.fixture(scope="module")
