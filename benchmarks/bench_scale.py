@@ -28,8 +28,9 @@ of workers; the speed-up from workers then shows only when that share exceeds on
 Goals (issue 12): 2 local workers >= 1.8x one worker for compress on this 2-core machine, and
 the Dask engine within 15% of the local one on the same two workers. Also measured: the
 catalogue writer alone (rows/s committed by Catalog.record, in batches as a scan commits
-them) and the client's own work for a compressed file (its ledger entry: a stat and one line appended),
-the two rates a single client caps a cluster at (docs/scale.md's projection).
+them) and the client's own work for a compressed file (its ledger entry: a stat and one
+line appended), the two rates a single client caps a cluster at (docs/scale.md's
+projection).
 """
 
 from __future__ import annotations

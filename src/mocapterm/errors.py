@@ -48,8 +48,14 @@ def cannot_read(path: str | os.PathLike | None, exc: OSError, **where) -> Format
     FormatError takes them. A folder a walk could not list is given to the readers as it
     is, so that it is named: "PATH: cannot read this folder: permission denied; ..."."""
     if path is not None and os.path.isdir(path):
-        return FormatError(path, f"cannot read this folder: {os_reason(exc)}; its files were left out")
+        return FormatError(path, unlisted_folder(os_reason(exc)))
     return FormatError(path, f"cannot read: {os_reason(exc)}", **where)
+
+
+def unlisted_folder(reason: str) -> str:
+    """Why a walk left out a folder's files: "cannot read this folder: permission denied;
+    its files were left out"."""
+    return f"cannot read this folder: {reason}; its files were left out"
 
 
 class CodecError(MocaptermError):

@@ -13,7 +13,7 @@ import math
 import os
 import warnings
 
-from ..errors import FormatError, MocaptermError, MocaptermWarning, os_reason
+from ..errors import FormatError, MocaptermError, MocaptermWarning, cannot_read
 from ..text import strip_path
 
 HASH_NAME = "sha256"
@@ -54,7 +54,7 @@ def probe(path: str, rel: str, *, validate: bool = False, known_hash: str | None
     try:
         row["hash"] = file_hash(path)
     except OSError as exc:
-        row["error"] = f"cannot read: {os_reason(exc)}"
+        row["error"] = cannot_read(path, exc).message
         return row
     if known_hash is not None and row["hash"] == known_hash:
         row["unchanged"] = True

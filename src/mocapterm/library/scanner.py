@@ -27,7 +27,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..errors import UsageError, os_reason
+from ..errors import UsageError, os_reason, unlisted_folder
 from ..services.batch import DONE, FAILED, SKIPPED, Batch, FileResult
 from .catalog import Catalog, default_catalog_path
 from .probe import probe_batch
@@ -238,8 +238,8 @@ class ScanBatch(Batch):
                                  unchanged=len(work.unchanged))
         self._given = 0
         found = work.found
-        self._folders = [FileResult(_folder_shown(work, rel), FAILED, f"cannot read this folder: "
-                                    f"{why}; its files were left out (and kept in the catalogue)")
+        self._folders = [FileResult(_folder_shown(work, rel), FAILED,
+                                    f"{unlisted_folder(why)} (and kept in the catalogue)")
                          for rel, why in work.unreadable.items()]
         paths = [r.path for r in self._folders] + [work.shown + rel for rel in found]
         super().__init__(self._scan(), paths, sum(j.size for j in work.jobs), cancel)

@@ -329,21 +329,21 @@ class _Flight:
     def __init__(self, timeout_s: float | None, threads: int):
         self.timeout_s = timeout_s
         self.threads = threads
-        self.tasks: dict[str, tuple[list[Task], object]] = {}
+        self.groups: dict[str, tuple[list[Task], object]] = {}
         self.waiting: deque[str] = deque()          # keys whose clock has not started
         self.deadlines: dict[str, float] = {}       # keys estimated running -> deadline
 
     def __len__(self) -> int:
-        return len(self.tasks)
+        return len(self.groups)
 
     def add(self, key: str, group: list[Task], future) -> None:
-        self.tasks[key] = (group, future)
+        self.groups[key] = (group, future)
         self.waiting.append(key)
         self._start_clocks()
 
     def pop(self, key: str, keep: bool = False):
         """Forget a group: its tasks (or (tasks, future) with ``keep``); None if unknown."""
-        entry = self.tasks.pop(key, None)
+        entry = self.groups.pop(key, None)
         self.deadlines.pop(key, None)
         self._start_clocks()
         if entry is None:
@@ -354,7 +354,7 @@ class _Flight:
         deadline = time.monotonic() + self.timeout_s if self.timeout_s else math.inf
         while self.waiting and len(self.deadlines) < self.threads:
             key = self.waiting.popleft()
-            if key in self.tasks:
+            if key in self.groups:
                 self.deadlines[key] = deadline
 
     def restart_clocks(self, keys) -> None:
@@ -375,13 +375,13 @@ class _Flight:
 
     def drop_unstarted(self) -> list:
         """Forget the tasks whose clock has not started; their futures (to cancel)."""
-        keys = [k for k in self.waiting if k in self.tasks]
+        keys = [k for k in self.waiting if k in self.groups]
         self.waiting.clear()
-        return [self.tasks.pop(k)[1] for k in keys]
+        return [self.groups.pop(k)[1] for k in keys]
 
     def drop_all(self) -> list:
-        futures = [future for _, future in self.tasks.values()]
-        self.tasks.clear()
+        futures = [future for _, future in self.groups.values()]
+        self.groups.clear()
         self.waiting.clear()
         self.deadlines.clear()
         return futures
@@ -396,8 +396,8 @@ class _Groups:
         self.group_s = group_s
         self.alone: deque[Task] = deque()           # to run one at a time
         self.held: Task | None = None               # the task that did not fit the last group
-        self.tasks = self.bytes = 0                 # what the completed groups held
-        self.seconds = 0.0                          # and took
+        self.done_tasks = self.done_bytes = 0       # what the completed groups held
+        self.done_s = 0.0                           # and the seconds they took
 
     def next(self) -> list[Task]:
         """The next group to submit; empty when every task has been handed out."""
@@ -425,17 +425,17 @@ class _Groups:
     def _cost(self, task: Task) -> float:
         """The seconds a task is estimated to take: the completed groups' time a byte (a
         task, when sizes are unknown); infinite before any group completed."""
-        if not self.tasks:
+        if not self.done_tasks:
             return math.inf
-        per_task = self.seconds / self.tasks
-        if task.size and self.bytes:
-            return per_task * task.size / (self.bytes / self.tasks)
+        per_task = self.done_s / self.done_tasks
+        if task.size and self.done_bytes:
+            return per_task * task.size / (self.done_bytes / self.done_tasks)
         return per_task
 
     def learn(self, group: list[Task], seconds: float) -> None:
-        self.tasks += len(group)
-        self.bytes += sum(t.size for t in group)
-        self.seconds += seconds
+        self.done_tasks += len(group)
+        self.done_bytes += sum(t.size for t in group)
+        self.done_s += seconds
 
     def retry_alone(self, group: list[Task]) -> None:
         self.alone.extend(group)

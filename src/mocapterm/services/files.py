@@ -13,7 +13,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..errors import MocaptermWarning, UsageError, os_reason
+from ..errors import MocaptermWarning, UsageError, cannot_read
 from ..outputs import prepare_batch_folder
 from .batch import FAILED, SKIPPED, Batch, FileJob, FileResult, result_of, run_jobs
 from .jobs import Task
@@ -295,6 +295,6 @@ def _skip_if_current(ledger: Ledger | None, source: Path, target: Path, settings
             return FileResult(os.fspath(source), SKIPPED, "up to date", output=os.fspath(target),
                               size=_size(source))
     except OSError as exc:
-        return FileResult(os.fspath(source), FAILED, f"cannot read: {os_reason(exc)}",
+        return FileResult(os.fspath(source), FAILED, cannot_read(source, exc).message,
                           size=_size(source))
     return None
